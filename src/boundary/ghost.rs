@@ -1,0 +1,227 @@
+//! Fixed ghost particles under the terrain (thesis 3.2, after Marrone et al.
+//! 2011).
+//!
+//! Ghosts are laid once per footprint position on columns of a world-fixed
+//! lattice (aligned with the fluid's initial lattice), under the SPH region and
+//! the ring, in layers down to at least one support radius below the surface.
+//! When the domain moves, the columns it leaves are dropped and those it
+//! reaches are laid on the terrain there, so ghosts follow the terrain and
+//! never move relative to it.
+//!
+//! Layout: the thesis stacks ghosts vertically on the horizontal lattice; on a
+//! slope their spacing along the surface grows as 1/cos θ (1.41 Δ at 45°),
+//! and the gaps between them cause friction. Here each ghost is laid along the
+//! terrain normal from its foot point, and a column whose slope would stretch
+//! the spacing along the surface beyond ~1.15 Δ is split into s × s
+//! sub-columns (s along x only in 2D). Each ghost's mass is the particle mass
+//! times the volume it stands for relative to a lattice cell, 1/(s^(d−1)·n_z),
+//! so density sums stay right on any slope.
+//!
+//! Each substep a ghost takes its properties from its interpolation point,
+//! its mirror image across the surface inside the fluid (Shepard interpolation
+//! over the fluid particles): density and pressure (plus the hydrostatic
+//! difference when gravity is on), and the velocity with its normal component
+//! reversed (free slip) or all of it reversed (no slip).
+
+use crate::boundary::Region;
+use crate::config::{Dim, GhostLayout, Wall};
+use crate::sph::{CellGrid, Fluid, Params};
+use crate::terrain::HeightField;
+use glam::{DVec2, Vec2, Vec3};
+use rayon::prelude::*;
+
+/// Finest subdivision of one column.
+const MAX_SUBDIVISION: usize = 16;
+
+#[derive(Clone, Debug, Default)]
+pub struct Ghosts {
+    pub pos: Vec<Vec3>,
+    /// Interpolation point: the ghost mirrored across the surface.
+    pub mirror: Vec<Vec3>,
+    /// Upward unit normal of the surface at the ghost's foot point.
+    pub normal: Vec<Vec3>,
+    /// Foot point on the surface.
+    pub foot: Vec<Vec3>,
+    pub mass: Vec<f32>,
+    pub density: Vec<f32>,
+    pub pressure: Vec<f32>,
+    pub vel: Vec<Vec3>,
+    pub grid: CellGrid,
+    /// World column range and anchor the current layout was made for.
+    laid_for: Option<(i64, i64, i64, i64, DVec2)>,
+    perm: Vec<u32>,
+    scratch_v: Vec<Vec3>,
+    scratch_f: Vec<f32>,
+}
+
+/// What the layout depends on besides the terrain.
+#[derive(Clone, Copy, Debug)]
+pub struct LayoutSpec {
+    pub layout: GhostLayout,
+    /// World position of the lattice's column origin (columns at origin + (i+½)Δ).
+    pub lattice_origin: DVec2,
+    /// World position of the local frame's origin.
+    pub anchor: DVec2,
+    /// Domain centre, world.
+    pub center: DVec2,
+}
+
+impl Ghosts {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Lays the ghosts under the footprint around `spec.center`, unless the
+    /// current layout already covers the same columns in the same frame.
+    pub fn lay(&mut self, terrain: &HeightField, region: &Region, params: &Params, spec: LayoutSpec) {
+        let dx = region.dx as f64;
+        let margin = dx;
+        let lo = spec.lattice_origin;
+        let range = |c: f64, o: f64, f: f64| {
+            let a = ((c - f - margin - o) / dx - 0.5).floor() as i64;
+            let b = ((c + f + margin - o) / dx - 0.5).ceil() as i64;
+            (a, b)
+        };
+        let (i0, i1) = range(spec.center.x, lo.x, region.foot.x as f64);
+        let (j0, j1) = match region.dim {
+            Dim::Three => range(spec.center.y, lo.y, region.foot.y as f64),
+            Dim::Two => (0, 0),
+        };
+        let key = (i0, i1, j0, j1, spec.anchor);
+        if self.laid_for == Some(key) {
+            return;
+        }
+        self.laid_for = Some(key);
+
+        let h = params.kernels.h as f64;
+        let layers = (h / dx + 0.5).ceil() as usize;
+        let two_d = region.dim == Dim::Two;
+        self.pos.clear();
+        self.mirror.clear();
+        self.normal.clear();
+        self.foot.clear();
+        self.mass.clear();
+        for j in j0..=j1 {
+            for i in i0..=i1 {
+                let cx = lo.x + (i as f64 + 0.5) * dx;
+                let cy = if two_d { spec.anchor.y } else { lo.y + (j as f64 + 0.5) * dx };
+                let s = match spec.layout {
+                    GhostLayout::Vertical => 1,
+                    GhostLayout::Normal => {
+                        let nz = surface_normal(terrain, cx, cy, two_d).z;
+                        ((1.0 / nz - 0.15).ceil() as usize).clamp(1, MAX_SUBDIVISION)
+                    }
+                };
+                let sy = if two_d { 1 } else { s };
+                for b in 0..sy {
+                    for a in 0..s {
+                        let fx = cx + ((a as f64 + 0.5) / s as f64 - 0.5) * dx;
+                        let fy = if two_d { cy } else { cy + ((b as f64 + 0.5) / s as f64 - 0.5) * dx };
+                        let n = surface_normal(terrain, fx, fy, two_d);
+                        let f = glam::DVec3::new(fx, fy, terrain.height(fx, fy));
+                        let (offset, weight) = match spec.layout {
+                            GhostLayout::Normal => (n, 1.0 / ((s * sy) as f64 * n.z)),
+                            GhostLayout::Vertical => (glam::DVec3::Z, 1.0),
+                        };
+                        for k in 0..layers {
+                            let g = f - offset * ((k as f64 + 0.5) * dx);
+                            let m = g + n * (2.0 * (f - g).dot(n));
+                            let local = |p: glam::DVec3| {
+                                Vec3::new(
+                                    (p.x - spec.anchor.x) as f32,
+                                    if two_d { 0.0 } else { (p.y - spec.anchor.y) as f32 },
+                                    p.z as f32,
+                                )
+                            };
+                            self.pos.push(local(g));
+                            self.mirror.push(local(m));
+                            self.foot.push(local(f));
+                            self.normal.push(n.as_vec3());
+                            self.mass.push(params.mass * weight as f32);
+                        }
+                    }
+                }
+            }
+        }
+        let n = self.pos.len();
+        self.density.clear();
+        self.density.resize(n, params.rho0);
+        self.pressure.clear();
+        self.pressure.resize(n, 0.0);
+        self.vel.clear();
+        self.vel.resize(n, Vec3::ZERO);
+        self.grid.build(&self.pos, params.kernels.h, two_d, &mut self.perm);
+        let perm = &self.perm;
+        crate::sph::grid::permute(&mut self.pos, perm, &mut self.scratch_v);
+        crate::sph::grid::permute(&mut self.mirror, perm, &mut self.scratch_v);
+        crate::sph::grid::permute(&mut self.foot, perm, &mut self.scratch_v);
+        crate::sph::grid::permute(&mut self.normal, perm, &mut self.scratch_v);
+        crate::sph::grid::permute(&mut self.mass, perm, &mut self.scratch_f);
+    }
+
+    /// Forgets the layout, so the next `lay` lays anew.
+    pub fn invalidate(&mut self) {
+        self.laid_for = None;
+    }
+
+    /// Gives every ghost the properties at its interpolation point.
+    pub fn interpolate(&mut self, fluid: &Fluid, params: &Params, wall: Wall) {
+        let k = params.kernels;
+        let m = params.mass;
+        let (pos, vel, rho) = (&fluid.pos, &fluid.vel, &fluid.density);
+        let grid = &fluid.grid;
+        let mirror = &self.mirror;
+        let gpos = &self.pos;
+        let normal = &self.normal;
+        let p = *params;
+        (&mut self.density, &mut self.pressure, &mut self.vel)
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(g, (rho_g, p_g, v_g))| {
+                let xm = mirror[g];
+                let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
+                grid.for_each_neighbour(pos, xm, k.h2, |j, _, r2| {
+                    let w = k.poly6(r2);
+                    let vol = m / rho[j];
+                    sw += vol * w;
+                    sr += m * w;
+                    sv += vel[j] * (vol * w);
+                });
+                let (rho_m, v_m) = if sw > 0.1 {
+                    (sr / sw, sv / sw)
+                } else {
+                    (p.rho0, Vec3::ZERO)
+                };
+                let mut pressure = p.pressure(rho_m);
+                let mut density = rho_m;
+                if p.gravity != 0.0 {
+                    pressure += rho_m * p.gravity * (xm.z - gpos[g].z);
+                    density = p.density(pressure);
+                }
+                let n = normal[g];
+                *rho_g = density;
+                *p_g = pressure;
+                *v_g = match wall {
+                    Wall::FreeSlip => v_m - n * (2.0 * v_m.dot(n)),
+                    Wall::NoSlip => -v_m,
+                };
+            });
+    }
+}
+
+/// Upward unit normal of the terrain; in 2D, of the x–z profile only.
+pub fn surface_normal(terrain: &HeightField, x: f64, y: f64, two_d: bool) -> glam::DVec3 {
+    let (gx, gy) = terrain.gradient(x, y);
+    let gy = if two_d { 0.0 } else { gy };
+    glam::DVec3::new(-gx, -gy, 1.0).normalize()
+}
+
+/// Horizontal gradient of the terrain at a local point; in 2D, y is ignored.
+pub fn terrain_gradient(terrain: &HeightField, anchor: DVec2, p: Vec2, two_d: bool) -> Vec2 {
+    let (gx, gy) = terrain.gradient(anchor.x + p.x as f64, anchor.y + p.y as f64);
+    Vec2::new(gx as f32, if two_d { 0.0 } else { gy as f32 })
+}

@@ -1,0 +1,133 @@
+//! The open boundary (thesis 3.3, after Federico et al. 2012): the SPH region
+//! is surrounded horizontally by the inflow ring, at least one support radius
+//! wide, and covered by the lid (see `docs/physics.md`). Ring and lid particles
+//! are frozen: rest (or hydrostatic) density, the global wind's velocity, and a
+//! stored height above ground that they keep as they move.
+//!
+//! The region plus the ring is the *footprint*, a rectangle whose sides are a
+//! whole number of lattice spacings. A particle leaving the footprint re-enters
+//! on the opposite side (periodic wrap), for any horizontal wind direction and
+//! for any move of the domain, so that no particle is ever created or lost.
+
+use crate::config::{Config, Dim};
+use crate::sph::Set;
+use glam::{Vec2, Vec3};
+
+/// Horizontal geometry of the particle sets, relative to the domain centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Region {
+    pub dim: Dim,
+    /// Lattice spacing.
+    pub dx: f32,
+    /// Half-size of the SPH region (the inflow threshold).
+    pub half: Vec2,
+    /// Half-size of the footprint (region + ring); a whole number of half spacings.
+    pub foot: Vec2,
+    /// Lattice columns across the footprint.
+    pub columns: [usize; 2],
+    /// Fluid layers of the column; the column top is `layers · dx` above ground.
+    pub layers: usize,
+    /// Lid layers above the column top.
+    pub lid_layers: usize,
+}
+
+impl Region {
+    pub fn new(cfg: &Config) -> Region {
+        let dx = cfg.particle_spacing_m;
+        let h = cfg.support_radius();
+        let ring = (h / dx - 1e-9).ceil().max(1.0) as usize;
+        let across = |half: f64| (2.0 * half / dx - 1e-9).ceil().max(1.0) as usize + 2 * ring;
+        let cx = across(cfg.half_extent_x_m);
+        let (cy, half_y) = match cfg.dim {
+            Dim::Three => (across(cfg.half_extent_y_m), cfg.half_extent_y_m),
+            Dim::Two => (1, f64::INFINITY),
+        };
+        let layers = (cfg.height_m / dx).round().max(1.0) as usize;
+        Region {
+            dim: cfg.dim,
+            dx: dx as f32,
+            half: Vec2::new(cfg.half_extent_x_m as f32, half_y as f32),
+            foot: Vec2::new(0.5 * cx as f32 * dx as f32, 0.5 * cy as f32 * dx as f32),
+            columns: [cx, cy],
+            layers,
+            lid_layers: ring,
+        }
+    }
+
+    /// Height of the fluid column above the ground.
+    pub fn column_top(&self) -> f32 {
+        self.layers as f32 * self.dx
+    }
+
+    /// Whether a point (relative to the centre) lies inside the SPH region.
+    #[inline]
+    pub fn inside(&self, rel: Vec2) -> bool {
+        rel.x.abs() < self.half.x && (self.dim == Dim::Two || rel.y.abs() < self.half.y)
+    }
+
+    /// Whether a point lies inside the footprint.
+    #[inline]
+    pub fn in_footprint(&self, rel: Vec2) -> bool {
+        rel.x.abs() < self.foot.x && (self.dim == Dim::Two || rel.y.abs() < self.foot.y)
+    }
+
+    /// Fraction of a particle (a cube of one spacing) that lies inside the SPH
+    /// region: the weight of the SPH forces as a particle enters (thesis 3.3).
+    #[inline]
+    pub fn blend(&self, rel: Vec2) -> f32 {
+        let mut d = self.half.x - rel.x.abs();
+        if self.dim == Dim::Three {
+            d = d.min(self.half.y - rel.y.abs());
+        }
+        (d / self.dx + 0.5).clamp(0.0, 1.0)
+    }
+
+    /// Wraps a point into the footprint: the shift to add (whole footprint
+    /// widths), zero when it is already inside.
+    #[inline]
+    pub fn wrap_shift(&self, rel: Vec2) -> Vec2 {
+        let axis = |r: f32, f: f32| -> f32 {
+            if r >= -f && r < f {
+                0.0
+            } else {
+                let w = 2.0 * f;
+                -((r + f) / w).floor() * w
+            }
+        };
+        let sx = axis(rel.x, self.foot.x);
+        let sy = if self.dim == Dim::Three { axis(rel.y, self.foot.y) } else { 0.0 };
+        Vec2::new(sx, sy)
+    }
+
+    /// The initial lattice, relative to the centre: (position xy, height above
+    /// ground, set) of every fluid, ring and lid particle.
+    pub fn lattice(&self) -> Vec<(Vec2, f32, Set)> {
+        let [cx, cy] = self.columns;
+        let mut out = Vec::with_capacity(cx * cy * (self.layers + self.lid_layers));
+        for j in 0..cy {
+            for i in 0..cx {
+                let x = -self.foot.x + (i as f32 + 0.5) * self.dx;
+                let y = match self.dim {
+                    Dim::Three => -self.foot.y + (j as f32 + 0.5) * self.dx,
+                    Dim::Two => 0.0,
+                };
+                let xy = Vec2::new(x, y);
+                let column = if self.inside(xy) { Set::Sph } else { Set::Ring };
+                for k in 0..self.layers {
+                    out.push((xy, (k as f32 + 0.5) * self.dx, column));
+                }
+                for k in 0..self.lid_layers {
+                    out.push((xy, self.column_top() + (k as f32 + 0.5) * self.dx, Set::Lid));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Velocity of a frozen particle: the global wind's horizontal part, and the
+/// vertical speed that keeps its height above the terrain (gradient `grad`).
+#[inline]
+pub fn frozen_velocity(wind: Vec3, grad: Vec2) -> Vec3 {
+    Vec3::new(wind.x, wind.y, wind.x * grad.x + wind.y * grad.y)
+}

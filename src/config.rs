@@ -1,0 +1,271 @@
+//! Scene configuration: defaults, and the one place where limits are checked.
+//!
+//! Units are SI; lengths in metres. The C API's `WsphConfig` mirrors the leading
+//! fields of [`Config`] one to one.
+
+use crate::error::{finite, positive, Error, Result};
+
+/// Spatial dimension of the simulation. Two dimensions is an x–z vertical slice
+/// through the domain centre (y is ignored).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Dim {
+    Two,
+    Three,
+}
+
+impl Dim {
+    pub fn count(self) -> u32 {
+        match self {
+            Dim::Two => 2,
+            Dim::Three => 3,
+        }
+    }
+
+    /// Parses the C API's integer field.
+    pub fn from_count(n: u32) -> Result<Dim> {
+        match n {
+            2 => Ok(Dim::Two),
+            3 => Ok(Dim::Three),
+            _ => Err(Error::invalid(format!("dimensions is {n}; it must be 2 or 3"))),
+        }
+    }
+}
+
+/// Velocity condition at the terrain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Wall {
+    /// Tangential velocity slips freely; only the normal component is stopped.
+    FreeSlip,
+    /// Velocity vanishes at the wall.
+    NoSlip,
+}
+
+/// How ghost particles are laid under the terrain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum GhostLayout {
+    /// Along the terrain normal, with steep columns subdivided so that the
+    /// spacing along the surface never exceeds the particle spacing (default).
+    Normal,
+    /// The thesis's layout: vertical stacks on the horizontal lattice. Kept for
+    /// comparison; it leaves gaps on slopes that cause friction.
+    Vertical,
+}
+
+/// Kernel whose gradient gives the pressure force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PressureKernel {
+    /// The gradient of the density kernel (default). Pressure forces then
+    /// derive from the density sum, and a disturbed fluid settles; the
+    /// near-density term keeps particles from clustering.
+    Poly6,
+    /// The thesis's spiky gradient (eq. 41–43). Not the gradient of the
+    /// density kernel: it feeds energy into a disturbed fluid (see
+    /// `docs/physics.md`). Kept for comparison.
+    Spiky,
+}
+
+/// Optional physics; each one that is off costs nothing in the substep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Flags(pub u32);
+
+impl Flags {
+    /// Gravity (9.80665 m/s² down) with hydrostatic pressure in the frozen sets.
+    pub const GRAVITY: Flags = Flags(1 << 0);
+    /// The near-density term that stops particles clustering (thesis 3.1).
+    pub const NEAR_DENSITY: Flags = Flags(1 << 1);
+    /// The global wind force: a uniform body force that relaxes the mean
+    /// SPH wind towards the global wind with `wind_relaxation_s`.
+    pub const WIND_DRIVE: Flags = Flags(1 << 2);
+    /// Physical (artificial) viscosity, eq. 44.
+    pub const VISCOSITY: Flags = Flags(1 << 3);
+    /// Every flag this library knows.
+    pub const ALL: Flags = Flags(0b1111);
+    pub const DEFAULT: Flags = Flags(Self::NEAR_DENSITY.0 | Self::WIND_DRIVE.0 | Self::VISCOSITY.0);
+
+    pub fn contains(self, other: Flags) -> bool {
+        self.0 & other.0 == other.0
+    }
+
+    pub fn with(self, other: Flags, on: bool) -> Flags {
+        if on {
+            Flags(self.0 | other.0)
+        } else {
+            Flags(self.0 & !other.0)
+        }
+    }
+}
+
+/// Largest particle count (all sets) one domain may need.
+pub const MAX_PARTICLES: u64 = 50_000_000;
+
+/// A domain's configuration. Build one with [`Config::default`] and change fields.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    pub dim: Dim,
+    /// Lattice spacing of the particles, m (default 20).
+    pub particle_spacing_m: f64,
+    /// Half-size of the simulated (SPH) region around the centre, m (default 500).
+    pub half_extent_x_m: f64,
+    /// Ignored in 2D (default 500).
+    pub half_extent_y_m: f64,
+    /// Height of the fluid column above the terrain, m (default 300).
+    pub height_m: f64,
+    pub wall: Wall,
+    pub flags: Flags,
+    /// Worker threads; 0 = all cores.
+    pub threads: u32,
+    /// Most substeps one `step` call may take (default 10000).
+    pub max_substeps: u32,
+    /// Kernel support radius over particle spacing (default 2).
+    pub smoothing_ratio: f64,
+    /// Largest wind the scene expects, m/s (default 30). The artificial sound
+    /// speed is ten times the larger of this and the global wind, so that the
+    /// Mach number stays at or below 0.1.
+    pub max_wind_mps: f64,
+    /// Dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8 (default 0.05).
+    pub viscosity_alpha: f64,
+    /// Rest density of air, kg/m³ (default 1.225, ISA sea level).
+    pub rest_density_kgm3: f64,
+    /// Courant number of the time step, against the particle spacing (default 0.25).
+    pub cfl: f64,
+    /// Stiffness of the near-density term as a fraction of c² (default 0.1).
+    pub near_stiffness: f64,
+    /// Time constant of the global wind force, s (default 60).
+    pub wind_relaxation_s: f64,
+    pub ghost_layout: GhostLayout,
+    pub pressure_kernel: PressureKernel,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            dim: Dim::Three,
+            particle_spacing_m: 20.0,
+            half_extent_x_m: 500.0,
+            half_extent_y_m: 500.0,
+            height_m: 300.0,
+            wall: Wall::FreeSlip,
+            flags: Flags::DEFAULT,
+            threads: 0,
+            max_substeps: 10_000,
+            smoothing_ratio: 2.0,
+            max_wind_mps: 30.0,
+            viscosity_alpha: 0.05,
+            rest_density_kgm3: 1.225,
+            cfl: 0.25,
+            near_stiffness: 0.1,
+            wind_relaxation_s: 60.0,
+            ghost_layout: GhostLayout::Normal,
+            pressure_kernel: PressureKernel::Poly6,
+        }
+    }
+}
+
+impl Config {
+    /// Checks every field; the error names the field and its value.
+    pub fn validate(&self) -> Result<()> {
+        let dx = positive("particle_spacing_m", self.particle_spacing_m)?;
+        if dx < 0.01 || dx > 10_000.0 {
+            return Err(Error::invalid(format!(
+                "particle_spacing_m is {dx}; it must be within [0.01, 10000] m"
+            )));
+        }
+        positive("half_extent_x_m", self.half_extent_x_m)?;
+        if self.dim == Dim::Three {
+            positive("half_extent_y_m", self.half_extent_y_m)?;
+        } else {
+            finite("half_extent_y_m", self.half_extent_y_m)?;
+        }
+        positive("height_m", self.height_m)?;
+        for (name, v) in [
+            ("half_extent_x_m", self.half_extent_x_m),
+            ("half_extent_y_m", self.half_extent_y_m),
+            ("height_m", self.height_m),
+        ] {
+            if v > 1.0e6 {
+                return Err(Error::invalid(format!("{name} is {v}; it must be at most 1e6 m")));
+            }
+        }
+        if self.height_m < dx {
+            return Err(Error::invalid(format!(
+                "height_m is {}; it must be at least particle_spacing_m ({dx})",
+                self.height_m
+            )));
+        }
+        if 2.0 * self.half_extent_x_m < dx
+            || (self.dim == Dim::Three && 2.0 * self.half_extent_y_m < dx)
+        {
+            return Err(Error::invalid(format!(
+                "half extents ({}, {}) must be at least half of particle_spacing_m ({dx})",
+                self.half_extent_x_m, self.half_extent_y_m
+            )));
+        }
+        if self.flags.0 & !Flags::ALL.0 != 0 {
+            return Err(Error::invalid(format!(
+                "flags is {:#x}; unknown bits {:#x}",
+                self.flags.0,
+                self.flags.0 & !Flags::ALL.0
+            )));
+        }
+        if self.threads > 1024 {
+            return Err(Error::invalid(format!("threads is {}; at most 1024", self.threads)));
+        }
+        if self.max_substeps == 0 {
+            return Err(Error::invalid("max_substeps is 0; it must be at least 1"));
+        }
+        let ratio = positive("smoothing_ratio", self.smoothing_ratio)?;
+        if !(1.2..=4.0).contains(&ratio) {
+            return Err(Error::invalid(format!(
+                "smoothing_ratio is {ratio}; it must be within [1.2, 4]"
+            )));
+        }
+        let wmax = positive("max_wind_mps", self.max_wind_mps)?;
+        if wmax > 500.0 {
+            return Err(Error::invalid(format!("max_wind_mps is {wmax}; at most 500")));
+        }
+        let alpha = finite("viscosity_alpha", self.viscosity_alpha)?;
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(Error::invalid(format!("viscosity_alpha is {alpha}; it must be within [0, 1]")));
+        }
+        positive("rest_density_kgm3", self.rest_density_kgm3)?;
+        let cfl = positive("cfl", self.cfl)?;
+        if cfl > 0.5 {
+            return Err(Error::invalid(format!("cfl is {cfl}; it must be within (0, 0.5]")));
+        }
+        let near = finite("near_stiffness", self.near_stiffness)?;
+        if !(0.0..=10.0).contains(&near) {
+            return Err(Error::invalid(format!("near_stiffness is {near}; it must be within [0, 10]")));
+        }
+        positive("wind_relaxation_s", self.wind_relaxation_s)?;
+        let n = self.particle_estimate();
+        if n > MAX_PARTICLES as f64 {
+            return Err(Error::invalid(format!(
+                "the configuration needs about {n:.3e} particles (spacing {dx} m over {} x {} x {} m); \
+                 the limit is {MAX_PARTICLES}",
+                2.0 * self.half_extent_x_m,
+                2.0 * self.half_extent_y_m,
+                self.height_m
+            )));
+        }
+        Ok(())
+    }
+
+    /// Support radius of the kernels, m.
+    pub fn support_radius(&self) -> f64 {
+        self.smoothing_ratio * self.particle_spacing_m
+    }
+
+    /// A generous estimate of all particles (fluid, ring, lid, ghosts), used to
+    /// refuse configurations before allocating.
+    pub fn particle_estimate(&self) -> f64 {
+        let dx = self.particle_spacing_m;
+        let ring = self.support_radius() + dx;
+        let nx = (2.0 * (self.half_extent_x_m + ring)) / dx + 2.0;
+        let ny = match self.dim {
+            Dim::Two => 1.0,
+            Dim::Three => (2.0 * (self.half_extent_y_m + ring)) / dx + 2.0,
+        };
+        let nz = (self.height_m + 2.0 * ring) / dx + 2.0;
+        nx * ny * nz * 2.0
+    }
+}

@@ -1,0 +1,565 @@
+//! A [`Domain`] ties the terrain, the particle sets and the wind together: the
+//! public Rust API (load terrain, set the wind, move with the aircraft, step,
+//! sample, stats).
+//!
+//! Frames: world positions are f64, local ENU metres (x east, y north, z up).
+//! Particle positions are f32 relative to an *anchor* near the domain centre
+//! (horizontally; z is absolute), so precision does not degrade when the
+//! aircraft is 100 km from the origin. The anchor is moved by whole lattice
+//! spacings when the centre strays more than [`REBASE_DISTANCE_M`] from it.
+
+use crate::boundary::{frozen_velocity, ghost, Ghosts, LayoutSpec, Region};
+use crate::config::{Config, Dim};
+use crate::error::{finite, Error, ErrorKind, Result};
+use crate::sph::{Fluid, Params, Set};
+use crate::terrain::HeightField;
+use glam::{DVec2, DVec3, Vec2, Vec3};
+
+/// How far the centre may move from the anchor before particle coordinates
+/// are rebased, m.
+pub const REBASE_DISTANCE_M: f64 = 2_000.0;
+/// Longest `dt` one `step` call accepts, s.
+pub const MAX_STEP_S: f64 = 3_600.0;
+
+/// Counters and extremes, as in the C API's `WsphStats`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub sph_particles: u64,
+    /// The inflow ring.
+    pub inflow_particles: u64,
+    /// The lid above the column (frozen like the ring; counted in the C API's
+    /// `inflow_particles`).
+    pub lid_particles: u64,
+    pub ghost_particles: u64,
+    /// Mass of the SPH, ring and lid sets: constant for the domain's life.
+    pub total_mass_kg: f64,
+    pub sim_time_s: f64,
+    pub substeps_last: u32,
+    pub substeps_total: u64,
+    /// Over SPH particles, kg/m³ (kg/m² in 2D is still reported per m³: the
+    /// slice has unit thickness in the number density sense).
+    pub density_min: f64,
+    pub density_mean: f64,
+    pub density_max: f64,
+    /// Fastest SPH particle, m/s.
+    pub max_speed_mps: f64,
+}
+
+/// The simulation state once terrain exists.
+#[derive(Clone, Debug)]
+pub(crate) struct Sim {
+    pub terrain: HeightField,
+    pub params: Params,
+    pub region: Region,
+    pub fluid: Fluid,
+    pub ghosts: Ghosts,
+    /// World position of the local frame's origin (horizontal).
+    pub anchor: DVec2,
+    /// World position of the column origin of the ghost lattice.
+    pub lattice_origin: DVec2,
+    /// Domain centre, world.
+    pub center: DVec2,
+    /// Global wind, m/s, ENU (y is 0 in 2D).
+    pub wind: Vec3,
+    pub wall: crate::config::Wall,
+    pub layout: crate::config::GhostLayout,
+}
+
+impl Sim {
+    /// Domain centre in the local frame.
+    pub fn center_local(&self) -> Vec2 {
+        (self.center - self.anchor).as_vec2()
+    }
+
+    pub fn two_d(&self) -> bool {
+        self.region.dim == Dim::Two
+    }
+
+    /// Density of a frozen particle at height `agl` above ground.
+    #[inline]
+    pub fn frozen_density(&self, agl: f32) -> f32 {
+        let p = self.params.hydrostatic(agl, self.region.column_top());
+        if p == 0.0 {
+            self.params.rho0
+        } else {
+            self.params.density(p)
+        }
+    }
+
+    /// Fills the footprint with the lattice, all moving with the global wind.
+    pub fn fill(&mut self) {
+        let c = self.center_local();
+        let lattice = self.region.lattice();
+        let f = &mut self.fluid;
+        f.pos.clear();
+        f.vel.clear();
+        f.set.clear();
+        f.id.clear();
+        f.agl.clear();
+        f.density.clear();
+        for (n, (xy, agl, set)) in lattice.into_iter().enumerate() {
+            let p = xy + c;
+            let z = self.terrain.height(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64) as f32;
+            let grad = ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
+            f.pos.push(Vec3::new(p.x, p.y, z + agl));
+            f.vel.push(frozen_velocity(self.wind, grad));
+            f.set.push(set);
+            f.id.push(n as u32);
+            f.agl.push(agl);
+        }
+        let rho: Vec<f32> = self.fluid.agl.iter().map(|&a| self.frozen_density(a)).collect();
+        let f = &mut self.fluid;
+        f.density = rho;
+        f.resize_work();
+        self.relay_ghosts();
+        self.fluid.sort(self.params.kernels.h, self.region.dim);
+    }
+
+    pub fn relay_ghosts(&mut self) {
+        let spec = LayoutSpec {
+            layout: self.layout,
+            lattice_origin: self.lattice_origin,
+            anchor: self.anchor,
+            center: self.center,
+        };
+        self.ghosts.lay(&self.terrain, &self.region, &self.params, spec);
+    }
+
+    /// Moves the centre; particles change set and wrap as when the flow moves
+    /// them, keeping their height above ground.
+    pub fn move_center(&mut self, center: DVec2) {
+        self.center = center;
+        if self.two_d() {
+            // The slice is the vertical plane through the centre: y = anchor.y.
+            self.anchor.y = center.y;
+        }
+        let off = center - self.anchor;
+        if off.x.abs() > REBASE_DISTANCE_M || off.y.abs() > REBASE_DISTANCE_M {
+            let dx = self.region.dx as f64;
+            let shift = DVec2::new((off.x / dx).round() * dx, (off.y / dx).round() * dx);
+            let s = shift.as_vec2();
+            for p in &mut self.fluid.pos {
+                p.x -= s.x;
+                p.y -= s.y;
+            }
+            self.anchor += shift;
+        }
+        self.exchange_sets();
+        self.relay_ghosts();
+        self.fluid.sort(self.params.kernels.h, self.region.dim);
+    }
+
+    /// Set changes at the inflow threshold and wrap at the footprint's edge.
+    pub fn exchange_sets(&mut self) {
+        let c = self.center_local();
+        let two_d = self.two_d();
+        let region = self.region;
+        let wind = self.wind;
+        let (terrain, anchor, params) = (&self.terrain, self.anchor, self.params);
+        let top = region.column_top();
+        let ground = |p: Vec2| terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
+        let frozen_rho = |agl: f32| {
+            let p = params.hydrostatic(agl, top);
+            if p == 0.0 {
+                params.rho0
+            } else {
+                params.density(p)
+            }
+        };
+        use rayon::prelude::*;
+        let f = &mut self.fluid;
+        (&mut f.pos, &mut f.vel, &mut f.set, &mut f.agl, &mut f.density)
+            .into_par_iter()
+            .for_each(|(pos, vel, set, agl, rho)| {
+                let xy = Vec2::new(pos.x, pos.y);
+                let rel = xy - c;
+                let shift = region.wrap_shift(rel);
+                let inside = region.inside(rel);
+                let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
+                    let p = Vec2::new(pos.x, pos.y);
+                    pos.z = ground(p) + agl;
+                    *vel = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                };
+                if shift != Vec2::ZERO {
+                    if *set == Set::Sph {
+                        *agl = (pos.z - ground(xy)).max(0.0);
+                        *set = Set::Ring;
+                    }
+                    pos.x += shift.x;
+                    pos.y += shift.y;
+                    let now_inside = region.inside(Vec2::new(pos.x, pos.y) - c);
+                    if *set == Set::Ring && now_inside {
+                        *set = Set::Sph;
+                    }
+                    freeze(pos, vel, *agl);
+                    *rho = frozen_rho(*agl);
+                } else if *set == Set::Sph && !inside {
+                    *agl = (pos.z - ground(xy)).max(0.0);
+                    *set = Set::Ring;
+                    freeze(pos, vel, *agl);
+                    *rho = frozen_rho(*agl);
+                } else if *set == Set::Ring && inside {
+                    *set = Set::Sph;
+                }
+            });
+    }
+}
+
+/// A simulated region of air around an aircraft.
+pub struct Domain {
+    cfg: Config,
+    sim: Option<Sim>,
+    wind: Vec3,
+    pool: rayon::ThreadPool,
+    pub(crate) sim_time: f64,
+    pub(crate) substeps_last: u32,
+    pub(crate) substeps_total: u64,
+}
+
+impl std::fmt::Debug for Domain {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Domain")
+            .field("config", &self.cfg)
+            .field("terrain", &self.sim.is_some())
+            .field("sim_time", &self.sim_time)
+            .finish()
+    }
+}
+
+impl Domain {
+    /// A domain with the given configuration, not yet over any terrain.
+    pub fn new(cfg: Config) -> Result<Domain> {
+        cfg.validate()?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(cfg.threads as usize)
+            .build()
+            .map_err(|e| Error::new(ErrorKind::OutOfMemory, format!("thread pool: {e}")))?;
+        Ok(Domain {
+            cfg,
+            sim: None,
+            wind: Vec3::ZERO,
+            pool,
+            sim_time: 0.0,
+            substeps_last: 0,
+            substeps_total: 0,
+        })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Loads the terrain and fills the domain, centred on the terrain's centre,
+    /// with air moving at the global wind. Resets the simulated time.
+    pub fn load_heightmap(&mut self, terrain: HeightField) -> Result<()> {
+        let region = Region::new(&self.cfg);
+        let mut params = Params::new(&self.cfg);
+        params.set_wind_speed(self.wind.truncate().length());
+        let (cx, cy) = terrain.center();
+        let center = DVec2::new(cx, cy);
+        let mut sim = Sim {
+            terrain,
+            params,
+            region,
+            fluid: Fluid::default(),
+            ghosts: Ghosts::default(),
+            anchor: center,
+            lattice_origin: center - region.foot.as_dvec2(),
+            center,
+            wind: self.wind,
+            wall: self.cfg.wall,
+            layout: self.cfg.ghost_layout,
+        };
+        self.pool.install(|| sim.fill());
+        self.sim = Some(sim);
+        self.sim_time = 0.0;
+        self.substeps_last = 0;
+        self.substeps_total = 0;
+        Ok(())
+    }
+
+    pub fn terrain(&self) -> Option<&HeightField> {
+        self.sim.as_ref().map(|s| &s.terrain)
+    }
+
+    fn sim(&self) -> Result<&Sim> {
+        self.sim
+            .as_ref()
+            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))
+    }
+
+    /// Bilinear terrain height at a world point, m.
+    pub fn terrain_height(&self, x: f64, y: f64) -> Result<f64> {
+        finite("x", x)?;
+        finite("y", y)?;
+        Ok(self.sim()?.terrain.height(x, y))
+    }
+
+    /// The global wind, m/s ENU, pointing where the air goes. Its horizontal
+    /// part drives the ring and lid; its vertical part is returned by samples
+    /// outside the simulated column only. In 2D, y is ignored. Before the first
+    /// step the SPH particles are set moving with it too.
+    pub fn set_global_wind(&mut self, wind: Vec3) -> Result<()> {
+        for (name, v) in [("wind[0]", wind.x), ("wind[1]", wind.y), ("wind[2]", wind.z)] {
+            finite(name, v as f64)?;
+            if v.abs() > 1000.0 {
+                return Err(Error::invalid(format!("{name} is {v} m/s; at most 1000 m/s")));
+            }
+        }
+        let wind = if self.cfg.dim == Dim::Two { Vec3::new(wind.x, 0.0, wind.z) } else { wind };
+        self.wind = wind;
+        let fresh = self.substeps_total == 0;
+        if let Some(sim) = &mut self.sim {
+            sim.wind = wind;
+            sim.params.set_wind_speed(wind.truncate().length());
+            let two_d = sim.two_d();
+            let (terrain, anchor) = (&sim.terrain, sim.anchor);
+            let f = &mut sim.fluid;
+            for i in 0..f.len() {
+                if f.set[i] != Set::Sph || fresh {
+                    let p = Vec2::new(f.pos[i].x, f.pos[i].y);
+                    f.vel[i] = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn global_wind(&self) -> Vec3 {
+        self.wind
+    }
+
+    /// Moves the simulated region so that it is centred on world (x, y); the
+    /// aircraft flies on and the particles recycle through the ring.
+    pub fn set_center(&mut self, x: f64, y: f64) -> Result<()> {
+        finite("x", x)?;
+        finite("y", y)?;
+        if x.abs() > 1.0e8 || y.abs() > 1.0e8 {
+            return Err(Error::invalid(format!("center ({x}, {y}) is more than 1e8 m from the origin")));
+        }
+        let sim = self.sim.as_mut().ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        self.pool.install(|| sim.move_center(DVec2::new(x, y)));
+        Ok(())
+    }
+
+    /// Domain centre, world (x, y).
+    pub fn center(&self) -> Option<DVec2> {
+        self.sim.as_ref().map(|s| s.center)
+    }
+
+    /// Advances `dt_s` seconds, in as many substeps as stability needs.
+    ///
+    /// Errors: `Budget` when `max_substeps` substeps did not cover `dt_s` (the
+    /// state is valid; `stats().sim_time_s` tells how far it got); `Unstable`
+    /// when a non-finite value appeared (the domain was re-initialised from
+    /// the global wind).
+    pub fn step(&mut self, dt_s: f64) -> Result<()> {
+        finite("dt_s", dt_s)?;
+        if dt_s <= 0.0 || dt_s > MAX_STEP_S {
+            return Err(Error::invalid(format!("dt_s is {dt_s}; it must be within (0, {MAX_STEP_S}] s")));
+        }
+        self.sim()?;
+        let mut remaining = dt_s;
+        let mut taken = 0u32;
+        while remaining > 0.0 {
+            if taken == self.cfg.max_substeps {
+                self.substeps_last = taken;
+                return Err(Error::new(
+                    ErrorKind::Budget,
+                    format!(
+                        "step: dt_s = {dt_s} needs more than max_substeps = {} substeps; advanced {:.6} s",
+                        self.cfg.max_substeps,
+                        dt_s - remaining
+                    ),
+                ));
+            }
+            let used = self.advance(remaining)?;
+            remaining = if used >= remaining { 0.0 } else { remaining - used };
+            taken += 1;
+        }
+        self.substeps_last = taken;
+        Ok(())
+    }
+
+    /// One substep of the stable size (at most `max_dt`); returns its length.
+    pub fn substep(&mut self, max_dt: f64) -> Result<f64> {
+        finite("max_dt", max_dt)?;
+        if max_dt <= 0.0 || max_dt > MAX_STEP_S {
+            return Err(Error::invalid(format!("max_dt is {max_dt}; it must be within (0, {MAX_STEP_S}] s")));
+        }
+        self.sim()?;
+        let used = self.advance(max_dt)?;
+        self.substeps_last = 1;
+        Ok(used)
+    }
+
+    fn advance(&mut self, remaining: f64) -> Result<f64> {
+        let sim = self.sim.as_mut().expect("checked by the caller");
+        let out = self.pool.install(|| crate::sph::solver::substep(sim, remaining));
+        self.substeps_total += 1;
+        self.sim_time += out.dt;
+        if !out.finite {
+            self.pool.install(|| sim.fill());
+            return Err(Error::new(
+                ErrorKind::Unstable,
+                format!(
+                    "a non-finite particle state appeared at t = {:.6} s; the domain was re-initialised from the global wind",
+                    self.sim_time
+                ),
+            ));
+        }
+        Ok(out.dt)
+    }
+
+    /// Counters and extremes of the current state.
+    pub fn stats(&self) -> Stats {
+        let mut s = Stats {
+            sim_time_s: self.sim_time,
+            substeps_last: self.substeps_last,
+            substeps_total: self.substeps_total,
+            ..Stats::default()
+        };
+        let Some(sim) = &self.sim else { return s };
+        let f = &sim.fluid;
+        let (mut lo, mut hi, mut sum, mut vmax) = (f64::MAX, f64::MIN, 0.0f64, 0.0f64);
+        for i in 0..f.len() {
+            match f.set[i] {
+                Set::Sph => {
+                    s.sph_particles += 1;
+                    let r = f.density[i] as f64;
+                    lo = lo.min(r);
+                    hi = hi.max(r);
+                    sum += r;
+                    vmax = vmax.max(f.vel[i].length() as f64);
+                }
+                Set::Ring => s.inflow_particles += 1,
+                Set::Lid => s.lid_particles += 1,
+            }
+        }
+        s.ghost_particles = sim.ghosts.len() as u64;
+        s.total_mass_kg = sim.params.mass as f64 * f.len() as f64;
+        if s.sph_particles > 0 {
+            s.density_min = lo;
+            s.density_max = hi;
+            s.density_mean = sum / s.sph_particles as f64;
+        }
+        s.max_speed_mps = vmax;
+        s
+    }
+
+    /// The particles, for tests, pictures and studies.
+    pub fn particles(&self) -> Option<Particles<'_>> {
+        let sim = self.sim.as_ref()?;
+        Some(Particles {
+            pos: &sim.fluid.pos,
+            vel: &sim.fluid.vel,
+            set: &sim.fluid.set,
+            id: &sim.fluid.id,
+            density: &sim.fluid.density,
+            anchor: sim.anchor,
+            mass: sim.params.mass,
+        })
+    }
+
+    /// The ghost particles.
+    pub fn ghosts(&self) -> Option<GhostView<'_>> {
+        let sim = self.sim.as_ref()?;
+        Some(GhostView {
+            pos: &sim.ghosts.pos,
+            foot: &sim.ghosts.foot,
+            normal: &sim.ghosts.normal,
+            mass: &sim.ghosts.mass,
+            anchor: sim.anchor,
+        })
+    }
+
+    /// Numbers derived from the configuration (sound speed, mass, kernels…).
+    pub fn params(&self) -> Option<Params> {
+        self.sim.as_ref().map(|s| s.params)
+    }
+
+    /// Geometry of the particle sets.
+    pub fn region(&self) -> Region {
+        Region::new(&self.cfg)
+    }
+
+    /// Displaces every SPH particle by a pseudo-random offset of at most
+    /// `amplitude_m` per axis (from `seed`), keeping it above the terrain: a
+    /// disturbed start, to test that the fluid settles.
+    pub fn perturb(&mut self, amplitude_m: f64, seed: u64) -> Result<()> {
+        finite("amplitude_m", amplitude_m)?;
+        let sim = self.sim.as_mut().ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        if amplitude_m < 0.0 || amplitude_m > 0.5 * sim.region.dx as f64 {
+            return Err(Error::invalid(format!(
+                "amplitude_m is {amplitude_m}; it must be within [0, half the particle spacing]"
+            )));
+        }
+        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+        };
+        let a = amplitude_m as f32;
+        let two_d = sim.two_d();
+        for i in 0..sim.fluid.len() {
+            let (dx, dy, dz) = (next() * a, next() * a, next() * a);
+            if sim.fluid.set[i] != Set::Sph {
+                continue;
+            }
+            let p = &mut sim.fluid.pos[i];
+            p.x += dx;
+            if !two_d {
+                p.y += dy;
+            }
+            let g = sim.terrain.solid_height(sim.anchor.x + p.x as f64, sim.anchor.y + p.y as f64) as f32;
+            p.z = (p.z + dz).max(g + 0.01 * sim.region.dx);
+        }
+        let sim = self.sim.as_mut().expect("present");
+        self.pool.install(|| {
+            sim.exchange_sets();
+            sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
+        });
+        Ok(())
+    }
+
+    pub(crate) fn sim_ref(&self) -> Option<&Sim> {
+        self.sim.as_ref()
+    }
+}
+
+/// Read-only view of the fluid particles (SPH, ring, lid), in storage order.
+#[derive(Clone, Copy, Debug)]
+pub struct Particles<'a> {
+    /// Relative to `anchor` horizontally; z absolute.
+    pub pos: &'a [Vec3],
+    pub vel: &'a [Vec3],
+    pub set: &'a [Set],
+    pub id: &'a [u32],
+    pub density: &'a [f32],
+    pub anchor: DVec2,
+    pub mass: f32,
+}
+
+impl Particles<'_> {
+    pub fn world(&self, i: usize) -> DVec3 {
+        let p = self.pos[i];
+        DVec3::new(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64, p.z as f64)
+    }
+}
+
+/// Read-only view of the ghost particles.
+#[derive(Clone, Copy, Debug)]
+pub struct GhostView<'a> {
+    pub pos: &'a [Vec3],
+    pub foot: &'a [Vec3],
+    pub normal: &'a [Vec3],
+    pub mass: &'a [f32],
+    pub anchor: DVec2,
+}
+
+impl GhostView<'_> {
+    pub fn world(&self, i: usize) -> DVec3 {
+        let p = self.pos[i];
+        DVec3::new(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64, p.z as f64)
+    }
+}

@@ -1,0 +1,50 @@
+//! windsph: wind over real terrain around an aircraft, simulated with smoothed
+//! particle hydrodynamics (SPH), for flight simulators.
+//!
+//! The method is that of the thesis in the project's `shared/seed` (weakly
+//! compressible SPH, fixed ghost particles under the terrain, an inflow ring
+//! around the simulated region), with the weaknesses it reports treated; see
+//! `docs/physics.md`.
+//!
+//! Module map (concepts, as in salva):
+//! - [`config`]: the scene configuration, defaults and all validation.
+//! - [`sph`]: kernels, neighbour grid, particle state, the solver step.
+//! - [`terrain`]: the height field, its sampling and swept collision.
+//! - [`boundary`]: ghost particles under the terrain; inflow ring and lid.
+//! - [`domain`]: a [`Domain`] ties terrain, particle sets and wind together.
+//! - [`sample`]: the wind at a point.
+//!
+//! Frames and units: SI, local ENU (x east, y north, z up), metres, seconds,
+//! m/s, kg/m³. Wind vectors point where the air goes.
+//!
+//! ```
+//! use windsph::{Config, Domain, HeightField};
+//! use glam::{DVec3, Vec3};
+//! let mut cfg = Config::default();
+//! cfg.half_extent_x_m = 100.0;
+//! cfg.half_extent_y_m = 100.0;
+//! cfg.height_m = 100.0;
+//! let mut d = Domain::new(cfg).unwrap();
+//! let flat = HeightField::new(vec![0.0; 4], 2, 2, 1000.0, 1000.0, -500.0, -500.0).unwrap();
+//! d.load_heightmap(flat).unwrap();
+//! d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
+//! d.step(1.0 / 30.0).unwrap();
+//! let s = d.sample(DVec3::new(0.0, 0.0, 50.0)).unwrap();
+//! assert!((s.wind.x - 10.0).abs() < 0.5);
+//! ```
+
+pub mod boundary;
+pub mod config;
+pub mod domain;
+pub mod error;
+pub mod sample;
+pub mod sph;
+pub mod terrain;
+
+pub use config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
+pub use domain::{Domain, GhostView, Particles, Stats};
+pub use error::{Error, ErrorKind, Result};
+pub use sample::{Sample, Source};
+pub use sph::Set;
+pub use terrain::HeightField;
+pub use glam;

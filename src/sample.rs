@@ -1,0 +1,90 @@
+//! Wind at a point: kernel-normalised (Shepard) interpolation of the fluid's
+//! velocity and density, with where the value came from.
+
+use crate::domain::Domain;
+use crate::error::{finite, Result};
+use crate::sph::Set;
+use glam::{DVec3, Vec2, Vec3};
+
+/// Where a sample's value came from.
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Source {
+    /// Interpolated from the SPH region.
+    Sph = 0,
+    /// In the inflow ring: the frozen global wind over the terrain.
+    Inflow = 1,
+    /// Outside the footprint or above the column: the global wind.
+    Global = 2,
+    /// Below the terrain surface: wind 0.
+    BelowGround = 3,
+}
+
+/// The air at one point. Units SI, frame ENU; wind points where the air goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub wind: Vec3,
+    pub density: f32,
+    /// Local turbulence intensity, m/s; 0 while not modelled.
+    pub turbulence: f32,
+    /// d wind_i / d x_j, row-major; 0 while not modelled.
+    pub gradient: [f32; 9],
+    pub source: Source,
+}
+
+impl Domain {
+    /// The wind at a world point (x, y, z), m. In 2D, y is ignored (the slice
+    /// through the domain centre).
+    pub fn sample(&self, point: DVec3) -> Result<Sample> {
+        finite("position[0]", point.x)?;
+        finite("position[1]", point.y)?;
+        finite("position[2]", point.z)?;
+        let sim = self.sim_ref().ok_or_else(|| {
+            crate::error::Error::new(crate::error::ErrorKind::NoTerrain, "no heightmap has been loaded")
+        })?;
+        let two_d = sim.two_d();
+        let y = if two_d { sim.anchor.y } else { point.y };
+        let local = Vec3::new(
+            (point.x - sim.anchor.x) as f32,
+            if two_d { 0.0 } else { (point.y - sim.anchor.y) as f32 },
+            point.z as f32,
+        );
+        let ground = sim.terrain.height(point.x, y);
+        let rho0 = sim.params.rho0;
+        let global = Sample {
+            wind: sim.wind,
+            density: rho0,
+            turbulence: 0.0,
+            gradient: [0.0; 9],
+            source: Source::Global,
+        };
+        if point.z < ground {
+            return Ok(Sample { wind: Vec3::ZERO, source: Source::BelowGround, ..global });
+        }
+        let rel = Vec2::new(local.x, local.y) - sim.center_local();
+        if !sim.region.in_footprint(rel) || point.z - ground > sim.region.column_top() as f64 {
+            return Ok(global);
+        }
+        let f = &sim.fluid;
+        let k = sim.params.kernels;
+        let m = sim.params.mass;
+        let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
+        f.grid.for_each_neighbour(&f.pos, local, k.h2, |j, _, r2| {
+            let w = k.poly6(r2);
+            let vol = m / f.density[j];
+            sw += vol * w;
+            sr += m * w;
+            sv += f.vel[j] * (vol * w);
+        });
+        if sw <= 1e-6 {
+            return Ok(global);
+        }
+        let source = if sim.region.inside(rel) { Source::Sph } else { Source::Inflow };
+        Ok(Sample { wind: sv / sw, density: sr / sw, source, ..global })
+    }
+}
+
+/// Whether a set is frozen (moves with the global wind).
+pub fn is_frozen(set: Set) -> bool {
+    set != Set::Sph
+}

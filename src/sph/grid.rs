@@ -1,0 +1,172 @@
+//! Neighbour search: a uniform grid (cell list) of cells at least one support
+//! radius wide, built by counting sort, O(N). After [`CellGrid::build`] the
+//! caller reorders its particle arrays by the returned permutation, so that the
+//! particles of each cell are contiguous and a neighbour query scans one
+//! contiguous index range per row of three cells (9 ranges in 3D, 3 in 2D).
+//!
+//! Cell coordinates are clamped into the grid. Clamping is monotone and never
+//! increases the distance between two cell indices, so two points closer than
+//! one cell still fall into adjacent cells: the search stays exact for points
+//! outside the bounds (and for non-finite ones, which have no neighbours).
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Relative slack on the cell size, so that a distance just below the support
+/// radius never spans two cells through rounding of the cell coordinate.
+const CELL_SLACK: f32 = 1.0e-4;
+/// Most cells along one axis; a wider cloud gets wider cells.
+const MAX_CELLS_PER_AXIS: usize = 1 << 12;
+/// Most cells in all.
+const MAX_CELLS: usize = 1 << 24;
+
+#[derive(Clone, Debug, Default)]
+pub struct CellGrid {
+    origin: Vec3,
+    inv_cell: f32,
+    n: [usize; 3],
+    /// `start[c]..start[c+1]` are the (sorted) particles of cell c.
+    start: Vec<u32>,
+    keys: Vec<u32>,
+    counts: Vec<u32>,
+    two_d: bool,
+}
+
+impl CellGrid {
+    /// Builds the grid over `pos` for neighbours closer than `radius`, and
+    /// writes into `perm` the order that sorts the particles by cell:
+    /// sorted\[k\] = unsorted\[perm\[k\]\]. Stable, so the result is deterministic.
+    /// `two_d` puts every particle in one cell layer along y.
+    pub fn build(&mut self, pos: &[Vec3], radius: f32, two_d: bool, perm: &mut Vec<u32>) {
+        let n = pos.len();
+        assert!(n < u32::MAX as usize, "particle count fits u32");
+        self.two_d = two_d;
+        let (lo, hi) = pos
+            .par_iter()
+            .filter(|p| p.is_finite())
+            .fold(
+                || (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            )
+            .reduce(
+                || (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                |a, b| (a.0.min(b.0), a.1.max(b.1)),
+            );
+        let (lo, hi) = if lo.x > hi.x { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) };
+        let extent = hi - lo;
+        let mut cell = radius * (1.0 + CELL_SLACK);
+        let widest = extent.max_element() as f64;
+        if widest / cell as f64 >= MAX_CELLS_PER_AXIS as f64 - 1.0 {
+            cell = (widest / (MAX_CELLS_PER_AXIS as f64 - 2.0)) as f32;
+        }
+        loop {
+            let dims = self.dims_for(extent, cell);
+            if dims[0] * dims[1] * dims[2] <= MAX_CELLS {
+                self.n = dims;
+                break;
+            }
+            cell *= 2.0;
+        }
+        self.origin = lo;
+        self.inv_cell = 1.0 / cell;
+        let ncell = self.n[0] * self.n[1] * self.n[2];
+
+        let mut keys = std::mem::take(&mut self.keys);
+        keys.resize(n, 0);
+        let grid = &*self;
+        keys.par_iter_mut()
+            .zip(pos.par_iter())
+            .for_each(|(k, p)| *k = grid.key(grid.cell_of(*p)));
+
+        self.counts.clear();
+        self.counts.resize(ncell + 1, 0);
+        for &k in &keys {
+            self.counts[k as usize + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.counts[c + 1] += self.counts[c];
+        }
+        self.start.clear();
+        self.start.extend_from_slice(&self.counts);
+        perm.resize(n, 0);
+        for (i, &k) in keys.iter().enumerate() {
+            let slot = &mut self.counts[k as usize];
+            perm[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        self.keys = keys;
+    }
+
+    fn dims_for(&self, extent: Vec3, cell: f32) -> [usize; 3] {
+        let along = |e: f32| ((e / cell).floor() as usize).saturating_add(1).min(MAX_CELLS_PER_AXIS);
+        [along(extent.x), if self.two_d { 1 } else { along(extent.y) }, along(extent.z)]
+    }
+
+    #[inline(always)]
+    fn cell_of(&self, p: Vec3) -> [usize; 3] {
+        let f = (p - self.origin) * self.inv_cell;
+        // `as usize` saturates: negative and NaN go to 0, huge to usize::MAX.
+        let c = |v: f32, n: usize| (v.floor() as usize).min(n - 1);
+        [c(f.x, self.n[0]), if self.two_d { 0 } else { c(f.y, self.n[1]) }, c(f.z, self.n[2])]
+    }
+
+    #[inline(always)]
+    fn key(&self, c: [usize; 3]) -> u32 {
+        ((c[2] * self.n[1] + c[1]) * self.n[0] + c[0]) as u32
+    }
+
+    /// Calls `f(j)` for every sorted particle index j in the cells adjacent to
+    /// the cell of `p` (a superset of the neighbours closer than the radius).
+    #[inline(always)]
+    pub fn for_each_candidate(&self, p: Vec3, mut f: impl FnMut(usize)) {
+        if self.start.is_empty() {
+            return;
+        }
+        let c = self.cell_of(p);
+        let x0 = c[0].saturating_sub(1);
+        let x1 = (c[0] + 1).min(self.n[0] - 1);
+        let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(self.n[1] - 1));
+        let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(self.n[2] - 1));
+        for z in z0..=z1 {
+            for y in y0..=y1 {
+                let a = self.start[self.key([x0, y, z]) as usize] as usize;
+                let b = self.start[self.key([x1, y, z]) as usize + 1] as usize;
+                for j in a..b {
+                    f(j);
+                }
+            }
+        }
+    }
+
+    /// Calls `f(j, xi − xj, r²)` for every sorted particle j with |xi − xj| < radius.
+    #[inline(always)]
+    pub fn for_each_neighbour(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
+        self.for_each_candidate(xi, |j| {
+            let rij = xi - pos[j];
+            let r2 = rij.length_squared();
+            if r2 < radius2 {
+                f(j, rij, r2);
+            }
+        });
+    }
+}
+
+/// Reorders `data` so that data\[k\] = old\[perm\[k\]\], using `scratch` (no
+/// allocation once the scratch buffer has grown to size).
+pub fn permute<T: Copy + Send + Sync>(data: &mut Vec<T>, perm: &[u32], scratch: &mut Vec<T>) {
+    debug_assert_eq!(data.len(), perm.len());
+    let Some(&first) = data.first() else { return };
+    scratch.resize(perm.len(), first);
+    let src = &*data;
+    scratch
+        .par_iter_mut()
+        .zip(perm.par_iter())
+        .for_each(|(s, &i)| *s = src[i as usize]);
+    std::mem::swap(data, scratch);
+}

@@ -1,0 +1,200 @@
+//! The SPH fluid: kernels, neighbour grid, particle state (one struct of
+//! arrays) and the solver step.
+
+pub mod grid;
+pub mod kernel;
+pub(crate) mod solver;
+
+use crate::config::{Config, Dim, Flags, PressureKernel};
+use glam::Vec3;
+pub use grid::CellGrid;
+pub use kernel::Kernels;
+
+/// Which set a fluid particle belongs to.
+#[repr(u8)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Set {
+    /// Simulated by SPH.
+    Sph = 0,
+    /// The inflow ring around the region: frozen, moving with the global wind.
+    Ring = 1,
+    /// The lid above the column: frozen, moving with the global wind.
+    Lid = 2,
+}
+
+/// Tait exponent (thesis eq. 38, after Solenthaler and Pajarola 2008).
+pub const GAMMA: f32 = 7.0;
+/// Standard gravity, m/s².
+pub const G: f32 = 9.806_65;
+
+/// Numbers derived from the configuration that the substep uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    pub dim: Dim,
+    pub dx: f32,
+    pub kernels: Kernels,
+    /// The near-density kernel: spiky with a support of one spacing.
+    pub near: Kernels,
+    /// Particle mass, calibrated so that the lattice sums to the rest density.
+    pub mass: f32,
+    pub rho0: f32,
+    /// Artificial sound speed, m/s.
+    pub c: f32,
+    /// Tait stiffness B = ρ0 c² / γ.
+    pub b: f32,
+    /// Kinematic viscosity, m²/s (0 when the flag is off).
+    pub nu: f32,
+    /// Near pressure per near density, m²/s² (0 when the flag is off).
+    pub near_k: f32,
+    /// Gravity, m/s² (0 when the flag is off).
+    pub gravity: f32,
+    /// 1/τ of the wind drive, 1/s (0 when the flag is off).
+    pub drive_rate: f32,
+    pub cfl: f32,
+    pub pressure_kernel: PressureKernel,
+    max_wind: f32,
+    alpha: f32,
+    near_stiffness: f32,
+}
+
+impl Params {
+    pub fn new(cfg: &Config) -> Params {
+        let dx = cfg.particle_spacing_m;
+        let kernels = Kernels::new(cfg.dim, cfg.support_radius());
+        let rho0 = cfg.rest_density_kgm3 as f32;
+        let mut p = Params {
+            dim: cfg.dim,
+            dx: dx as f32,
+            kernels,
+            near: Kernels::new(cfg.dim, dx),
+            mass: rho0 / lattice_sum(&kernels, dx as f32),
+            rho0,
+            c: 0.0,
+            b: 0.0,
+            nu: 0.0,
+            near_k: 0.0,
+            gravity: if cfg.flags.contains(Flags::GRAVITY) { G } else { 0.0 },
+            drive_rate: if cfg.flags.contains(Flags::WIND_DRIVE) {
+                (1.0 / cfg.wind_relaxation_s) as f32
+            } else {
+                0.0
+            },
+            cfl: cfg.cfl as f32,
+            pressure_kernel: cfg.pressure_kernel,
+            max_wind: cfg.max_wind_mps as f32,
+            alpha: if cfg.flags.contains(Flags::VISCOSITY) { cfg.viscosity_alpha as f32 } else { 0.0 },
+            near_stiffness: if cfg.flags.contains(Flags::NEAR_DENSITY) {
+                cfg.near_stiffness as f32
+            } else {
+                0.0
+            },
+        };
+        p.set_wind_speed(0.0);
+        p
+    }
+
+    /// Sets the sound speed from the larger of the expected and the actual
+    /// wind, so that the Mach number stays at or below 0.1, and everything
+    /// that depends on it.
+    pub fn set_wind_speed(&mut self, speed: f32) {
+        self.c = 10.0 * self.max_wind.max(speed);
+        self.b = self.rho0 * self.c * self.c / GAMMA;
+        self.nu = self.alpha * self.c * self.dx / 8.0;
+        self.near_k = self.near_stiffness * self.c * self.c;
+    }
+
+    /// Tait equation of state (eq. 38).
+    #[inline(always)]
+    pub fn pressure(&self, rho: f32) -> f32 {
+        let r = rho / self.rho0;
+        let r2 = r * r;
+        let r4 = r2 * r2;
+        self.b * (r4 * r2 * r - 1.0)
+    }
+
+    /// Inverse of the equation of state.
+    #[inline]
+    pub fn density(&self, p: f32) -> f32 {
+        self.rho0 * (1.0 + p / self.b).max(1e-6).powf(1.0 / GAMMA)
+    }
+
+    /// Hydrostatic pressure at `agl` below a column top `top` (0 without gravity).
+    #[inline]
+    pub fn hydrostatic(&self, agl: f32, top: f32) -> f32 {
+        self.rho0 * self.gravity * (top - agl)
+    }
+}
+
+/// Σ W over a square/cubic lattice of spacing `dx` around one of its points.
+pub fn lattice_sum(k: &Kernels, dx: f32) -> f32 {
+    let n = (k.h / dx).ceil() as i32;
+    let mut sum = 0.0f64;
+    let (ylo, yhi) = match k.dim {
+        Dim::Two => (0, 0),
+        Dim::Three => (-n, n),
+    };
+    for a in -n..=n {
+        for b in ylo..=yhi {
+            for c in -n..=n {
+                let r2 = ((a * a + b * b + c * c) as f32) * dx * dx;
+                sum += k.poly6(r2) as f64;
+            }
+        }
+    }
+    sum as f32
+}
+
+/// The fluid particles (SPH, ring and lid) as one struct of arrays, sorted by
+/// neighbour cell after every substep.
+#[derive(Clone, Debug, Default)]
+pub struct Fluid {
+    /// Position relative to the domain's anchor, m (z is absolute altitude).
+    pub pos: Vec<Vec3>,
+    pub vel: Vec<Vec3>,
+    pub set: Vec<Set>,
+    /// Stable identity, 0..N.
+    pub id: Vec<u32>,
+    /// Stored height above ground (ring and lid keep it).
+    pub agl: Vec<f32>,
+    pub density: Vec<f32>,
+    // Per substep, not kept in order across the sort.
+    pub pressure: Vec<f32>,
+    pub near: Vec<f32>,
+    pub accel: Vec<Vec3>,
+    pub grid: CellGrid,
+    perm: Vec<u32>,
+    scratch_v: Vec<Vec3>,
+    scratch_f: Vec<f32>,
+    scratch_s: Vec<Set>,
+    scratch_u: Vec<u32>,
+}
+
+impl Fluid {
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// Sizes the per-substep arrays.
+    pub fn resize_work(&mut self) {
+        let n = self.len();
+        self.pressure.resize(n, 0.0);
+        self.near.resize(n, 0.0);
+        self.accel.resize(n, Vec3::ZERO);
+    }
+
+    /// Rebuilds the neighbour grid and sorts the particles by cell.
+    pub fn sort(&mut self, radius: f32, dim: Dim) {
+        self.grid.build(&self.pos, radius, dim == Dim::Two, &mut self.perm);
+        let perm = &self.perm;
+        grid::permute(&mut self.pos, perm, &mut self.scratch_v);
+        grid::permute(&mut self.vel, perm, &mut self.scratch_v);
+        grid::permute(&mut self.set, perm, &mut self.scratch_s);
+        grid::permute(&mut self.id, perm, &mut self.scratch_u);
+        grid::permute(&mut self.agl, perm, &mut self.scratch_f);
+        grid::permute(&mut self.density, perm, &mut self.scratch_f);
+    }
+}

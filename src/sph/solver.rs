@@ -1,0 +1,309 @@
+//! The WCSPH substep of thesis 3.1, as one recipe ([`substep`]).
+//!
+//! Every pass gathers over neighbours per particle, in the fixed order of the
+//! sorted arrays, and every reduction runs in fixed-size chunks summed in
+//! order: the result does not depend on the number of threads.
+
+use crate::boundary::{frozen_velocity, ghost};
+use crate::domain::Sim;
+use crate::config::PressureKernel;
+use crate::sph::{Kernels, Params, Set};
+use glam::{DVec3, Vec2, Vec3};
+use rayon::prelude::*;
+
+/// What one substep did.
+#[derive(Clone, Copy, Debug)]
+pub struct Outcome {
+    pub dt: f64,
+    /// False when a non-finite position or velocity appeared.
+    pub finite: bool,
+}
+
+/// Chunk size of deterministic reductions.
+const CHUNK: usize = 4096;
+
+/// One substep of at most `max_dt` seconds.
+pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
+    // 1. Density: poly6 number density over fluid and ghosts (eqs. 39–40),
+    //    and the near density of the anti-clustering term.
+    density(sim);
+    // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
+    pressure(sim);
+    // 3. Ghosts: density, pressure and velocity from their mirrored
+    //    interpolation points (Marrone 2011).
+    sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
+    // 4. Forces: symmetric pressure (eq. 41), near pressure, viscosity
+    //    (eq. 44), body forces; blended in as a particle enters the region.
+    let drive = wind_drive(sim);
+    forces(sim, drive);
+    // 5. Time step: sound speed (CFL), acceleration and viscosity limits.
+    let dt = stable_dt(sim, max_dt);
+    // 6. Integrate the SPH set (symplectic Euler), with swept terrain collision.
+    let mut finite = integrate(sim, dt as f32);
+    // 7. Frozen sets move with the global wind at their stored height above ground.
+    finite &= advect_frozen(sim, dt as f32);
+    // 8. Set changes at the inflow threshold; wrap at the footprint's edge.
+    sim.exchange_sets();
+    // 9. Sort by cell and rebuild the neighbour grid for the new positions.
+    sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
+    Outcome { dt, finite }
+}
+
+fn density(sim: &mut Sim) {
+    let p = sim.params;
+    let (k, nk) = (p.kernels, p.near);
+    let near_on = p.near_k != 0.0;
+    let f = &mut sim.fluid;
+    let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
+    let g = &sim.ghosts;
+    (&mut f.density, &mut f.near).into_par_iter().enumerate().for_each(|(i, (rho, near))| {
+        if set[i] != Set::Sph {
+            *near = 0.0;
+            return;
+        }
+        let xi = pos[i];
+        let (mut d, mut dn) = (0.0f32, 0.0f32);
+        grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
+            d += k.poly6(r2);
+            if near_on && j != i && r2 < nk.h2 {
+                dn += nk.spiky(r2.sqrt());
+            }
+        });
+        d *= p.mass;
+        dn *= p.mass;
+        g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
+            d += g.mass[j] * k.poly6(r2);
+            if near_on && r2 < nk.h2 {
+                dn += g.mass[j] * nk.spiky(r2.sqrt());
+            }
+        });
+        *rho = d;
+        *near = dn;
+    });
+}
+
+fn pressure(sim: &mut Sim) {
+    let p = sim.params;
+    let top = sim.region.column_top();
+    let f = &mut sim.fluid;
+    let (set, agl) = (&f.set, &f.agl);
+    (&mut f.pressure, &mut f.near, &f.density).into_par_iter().enumerate().for_each(
+        |(i, (pr, near, rho))| {
+            if set[i] == Set::Sph {
+                *pr = p.pressure(*rho);
+                *near *= p.near_k;
+            } else {
+                *pr = p.hydrostatic(agl[i], top);
+                *near = 0.0;
+            }
+        },
+    );
+}
+
+/// The global wind force: a uniform acceleration that relaxes the mean
+/// horizontal SPH velocity towards the global wind.
+fn wind_drive(sim: &Sim) -> Vec3 {
+    if sim.params.drive_rate == 0.0 {
+        return Vec3::ZERO;
+    }
+    let f = &sim.fluid;
+    let (sum, n) = chunked_sum(f.len(), |i| {
+        if f.set[i] == Set::Sph {
+            (f.vel[i].as_dvec3(), 1usize)
+        } else {
+            (DVec3::ZERO, 0)
+        }
+    });
+    if n == 0 {
+        return Vec3::ZERO;
+    }
+    let mean = (sum / n as f64).as_vec3();
+    let d = (sim.wind - mean) * sim.params.drive_rate;
+    Vec3::new(d.x, d.y, 0.0)
+}
+
+fn forces(sim: &mut Sim, drive: Vec3) {
+    let p: Params = sim.params;
+    let (k, nk) = (p.kernels, p.near);
+    let near_on = p.near_k != 0.0;
+    let spiky = p.pressure_kernel == PressureKernel::Spiky;
+    let visc_on = p.nu != 0.0;
+    let body = drive + Vec3::new(0.0, 0.0, -p.gravity);
+    let c = sim.center_local();
+    let region = sim.region;
+    let f = &mut sim.fluid;
+    let (pos, vel, set, rho, pr, near, grid) = (&f.pos, &f.vel, &f.set, &f.density, &f.pressure, &f.near, &f.grid);
+    let g = &sim.ghosts;
+    f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
+        if set[i] != Set::Sph {
+            *acc = Vec3::ZERO;
+            return;
+        }
+        let (xi, vi, ri) = (pos[i], vel[i], rho[i]);
+        let pi = pr[i] / (ri * ri);
+        let ni = near[i] / (ri * ri);
+        let (mut ap, mut av) = (Vec3::ZERO, Vec3::ZERO);
+        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+            if j == i {
+                return;
+            }
+            let r = r2.sqrt();
+            let rj2 = rho[j] * rho[j];
+            ap += pressure_grad(&k, spiky, rij, r, r2) * (pi + pr[j] / rj2);
+            if near_on && r < nk.h {
+                ap += nk.spiky_grad(rij, r) * (ni + near[j] / rj2);
+            }
+            if visc_on {
+                av += (vel[j] - vi) * (k.visc_laplacian(r) / rho[j]);
+            }
+        });
+        ap *= p.mass;
+        av *= p.mass;
+        g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+            let r = r2.sqrt();
+            let (mj, rj) = (g.mass[j], g.density[j]);
+            ap += pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
+            if near_on && r < nk.h {
+                ap += nk.spiky_grad(rij, r) * (mj * ni);
+            }
+            if visc_on {
+                av += (g.vel[j] - vi) * (mj * k.visc_laplacian(r) / rj);
+            }
+        });
+        let a = -ap + av * (p.nu * p.rho0 / ri) + body;
+        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c);
+    });
+}
+
+/// Kernel gradient of the pressure force: poly6's own gradient (the density
+/// kernel's, so that pressure forces derive from the density sum and conserve
+/// energy), or the thesis's spiky gradient.
+#[inline(always)]
+fn pressure_grad(k: &Kernels, spiky: bool, rij: Vec3, r: f32, r2: f32) -> Vec3 {
+    if spiky {
+        k.spiky_grad(rij, r)
+    } else {
+        k.poly6_grad(rij, r2)
+    }
+}
+
+fn stable_dt(sim: &Sim, max_dt: f64) -> f64 {
+    let p = sim.params;
+    let f = &sim.fluid;
+    let (vmax2, amax2) = f
+        .vel
+        .par_iter()
+        .zip(f.accel.par_iter())
+        .zip(f.set.par_iter())
+        .map(|((v, a), s)| if *s == Set::Sph { (v.length_squared(), a.length_squared()) } else { (0.0, 0.0) })
+        .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+    let dx = p.dx as f64;
+    let vmax = (vmax2 as f64).sqrt().max(sim.wind.length() as f64);
+    let mut dt = p.cfl as f64 * dx / (p.c as f64 + vmax);
+    let amax = (amax2 as f64).sqrt();
+    if amax > 0.0 {
+        dt = dt.min(0.25 * (dx / amax).sqrt());
+    }
+    if p.nu > 0.0 {
+        dt = dt.min(0.125 * dx * dx / p.nu as f64);
+    }
+    if !dt.is_finite() || dt <= 0.0 {
+        dt = p.cfl as f64 * dx / p.c as f64;
+    }
+    if dt >= max_dt {
+        return max_dt;
+    }
+    // Equal substeps that end exactly at max_dt.
+    let n = (max_dt / dt).ceil();
+    max_dt / n
+}
+
+/// Symplectic Euler for the SPH set, then swept collision with the terrain.
+fn integrate(sim: &mut Sim, dt: f32) -> bool {
+    let terrain = &sim.terrain;
+    let anchor = sim.anchor;
+    let eps = 0.002 * sim.params.dx;
+    let two_d = sim.two_d();
+    let f = &mut sim.fluid;
+    let (set, accel) = (&f.set, &f.accel);
+    (&mut f.pos, &mut f.vel)
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, (x, v))| {
+            if set[i] != Set::Sph {
+                return true;
+            }
+            *v += accel[i] * dt;
+            if two_d {
+                v.y = 0.0;
+            }
+            let x0 = *x;
+            let mut x1 = x0 + *v * dt;
+            let w0 = DVec3::new(anchor.x + x0.x as f64, anchor.y + x0.y as f64, x0.z as f64);
+            let w1 = DVec3::new(anchor.x + x1.x as f64, anchor.y + x1.y as f64, x1.z as f64);
+            if let Some(hit) = terrain.sweep(w0, w1) {
+                let n = hit.normal.as_vec3();
+                let at = hit.point + hit.normal * eps as f64;
+                x1 = Vec3::new((at.x - anchor.x) as f32, (at.y - anchor.y) as f32, at.z as f32);
+                let vn = v.dot(n);
+                if vn < 0.0 {
+                    *v -= n * vn;
+                }
+            }
+            let floor = terrain.solid_height(anchor.x + x1.x as f64, anchor.y + x1.y as f64) as f32 + eps;
+            if x1.z < floor {
+                x1.z = floor;
+                if v.z < 0.0 {
+                    v.z = 0.0;
+                }
+            }
+            if two_d {
+                x1.y = 0.0;
+            }
+            *x = x1;
+            x.is_finite() && v.is_finite()
+        })
+        .reduce(|| true, |a, b| a && b)
+}
+
+fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
+    let terrain = &sim.terrain;
+    let anchor = sim.anchor;
+    let wind = sim.wind;
+    let two_d = sim.two_d();
+    let step = Vec2::new(wind.x, wind.y) * dt;
+    let f = &mut sim.fluid;
+    let (set, agl) = (&f.set, &f.agl);
+    (&mut f.pos, &mut f.vel)
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, (x, v))| {
+            if set[i] == Set::Sph {
+                return true;
+            }
+            let p = Vec2::new(x.x, x.y) + step;
+            let ground = terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
+            *x = Vec3::new(p.x, p.y, ground + agl[i]);
+            *v = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+            x.is_finite()
+        })
+        .reduce(|| true, |a, b| a && b)
+}
+
+/// Sum of `f(i)` over 0..n in fixed chunks, added in order: the same result
+/// for any number of threads.
+pub(crate) fn chunked_sum(n: usize, f: impl Fn(usize) -> (DVec3, usize) + Sync) -> (DVec3, usize) {
+    let parts: Vec<(DVec3, usize)> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut acc = (DVec3::ZERO, 0usize);
+            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                let (v, k) = f(i);
+                acc.0 += v;
+                acc.1 += k;
+            }
+            acc
+        })
+        .collect();
+    parts.into_iter().fold((DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
