@@ -1,8 +1,10 @@
-//! Neighbour search: a uniform grid (cell list) of cells at least one support
-//! radius wide, built by counting sort, O(N). After [`CellGrid::build`] the
-//! caller reorders its particle arrays by the returned permutation, so that the
+//! Neighbour search: a uniform grid (cell list) of cells half a support radius
+//! wide, built by counting sort, O(N). After [`CellGrid::build`] the caller
+//! reorders its particle arrays by the returned permutation, so that the
 //! particles of each cell are contiguous and a neighbour query scans one
-//! contiguous index range per row of three cells (9 ranges in 3D, 3 in 2D).
+//! contiguous index range per row of five cells (25 ranges in 3D, 5 in 2D).
+//! Half-radius cells scan 125 cell volumes of (h/2)³ instead of 27 of h³:
+//! 42% fewer candidates for the same neighbours.
 //!
 //! Cell coordinates are clamped into the grid. Clamping is monotone and never
 //! increases the distance between two cell indices, so two points closer than
@@ -12,6 +14,8 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
+/// Cells per support radius; a query scans ±REACH cells.
+const REACH: usize = 2;
 /// Relative slack on the cell size, so that a distance just below the support
 /// radius never spans two cells through rounding of the cell coordinate.
 const CELL_SLACK: f32 = 1.0e-4;
@@ -23,6 +27,8 @@ const MAX_CELLS: usize = 1 << 24;
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
     origin: Vec3,
+    /// Upper corner of the particles' bounding box.
+    upper: Vec3,
     inv_cell: f32,
     n: [usize; 3],
     /// `start[c]..start[c+1]` are the (sorted) particles of cell c.
@@ -54,7 +60,7 @@ impl CellGrid {
             );
         let (lo, hi) = if lo.x > hi.x { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) };
         let extent = hi - lo;
-        let mut cell = radius * (1.0 + CELL_SLACK);
+        let mut cell = radius / REACH as f32 * (1.0 + CELL_SLACK);
         let widest = extent.max_element() as f64;
         if widest / cell as f64 >= MAX_CELLS_PER_AXIS as f64 - 1.0 {
             cell = (widest / (MAX_CELLS_PER_AXIS as f64 - 2.0)) as f32;
@@ -68,6 +74,7 @@ impl CellGrid {
             cell *= 2.0;
         }
         self.origin = lo;
+        self.upper = hi;
         self.inv_cell = 1.0 / cell;
         let ncell = self.n[0] * self.n[1] * self.n[2];
 
@@ -115,24 +122,26 @@ impl CellGrid {
         ((c[2] * self.n[1] + c[1]) * self.n[0] + c[0]) as u32
     }
 
-    /// Calls `f(j)` for every sorted particle index j in the cells adjacent to
-    /// the cell of `p` (a superset of the neighbours closer than the radius).
+    /// Calls `f(a..b)` for each contiguous range of sorted particle indices in
+    /// the cells within reach of the cell of `p` (together a superset of the
+    /// neighbours closer than the radius).
     #[inline(always)]
-    pub fn for_each_candidate(&self, p: Vec3, mut f: impl FnMut(usize)) {
+    pub fn for_each_range(&self, p: Vec3, mut f: impl FnMut(std::ops::Range<usize>)) {
         if self.start.is_empty() {
             return;
         }
         let c = self.cell_of(p);
-        let x0 = c[0].saturating_sub(1);
-        let x1 = (c[0] + 1).min(self.n[0] - 1);
-        let (y0, y1) = (c[1].saturating_sub(1), (c[1] + 1).min(self.n[1] - 1));
-        let (z0, z1) = (c[2].saturating_sub(1), (c[2] + 1).min(self.n[2] - 1));
+        let lo = |c: usize| c.saturating_sub(REACH);
+        let hi = |c: usize, n: usize| (c + REACH).min(n - 1);
+        let (x0, x1) = (lo(c[0]), hi(c[0], self.n[0]));
+        let (y0, y1) = (lo(c[1]), hi(c[1], self.n[1]));
+        let (z0, z1) = (lo(c[2]), hi(c[2], self.n[2]));
         for z in z0..=z1 {
             for y in y0..=y1 {
                 let a = self.start[self.key([x0, y, z]) as usize] as usize;
                 let b = self.start[self.key([x1, y, z]) as usize + 1] as usize;
-                for j in a..b {
-                    f(j);
+                if a < b {
+                    f(a..b);
                 }
             }
         }
@@ -147,11 +156,20 @@ impl CellGrid {
         radius2: f32,
         mut f: impl FnMut(usize, Vec3, f32),
     ) {
-        self.for_each_candidate(xi, |j| {
-            let rij = xi - pos[j];
-            let r2 = rij.length_squared();
-            if r2 < radius2 {
-                f(j, rij, r2);
+        // A point farther than the radius from the bounding box has no
+        // neighbours (and would scan the clamped edge cells for nothing).
+        let gap = (self.origin - xi).max(xi - self.upper).max(Vec3::ZERO);
+        if gap.length_squared() >= radius2 {
+            return;
+        }
+        self.for_each_range(xi, |range| {
+            let start = range.start;
+            for (k, pj) in pos[range].iter().enumerate() {
+                let rij = xi - *pj;
+                let r2 = rij.length_squared();
+                if r2 < radius2 {
+                    f(start + k, rij, r2);
+                }
             }
         });
     }

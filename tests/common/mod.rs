@@ -1,0 +1,91 @@
+//! Reference scenes of docs/DESIGN (ridge2d, ridge3d, still) for the tests.
+#![allow(dead_code)]
+
+use glam::Vec3;
+use windsph::{Config, Dim, Domain, HeightField, Set};
+
+/// Gaussian ridge h(x) = 150·exp(−(x/300)²) m.
+pub fn ridge_height(x: f64) -> f64 {
+    150.0 * (-(x / 300.0) * (x / 300.0)).exp()
+}
+
+/// The ridge as a height field, 10 m cells, wide enough for a 2 km move.
+pub fn ridge_terrain(two_d: bool) -> HeightField {
+    let rows = if two_d { 2 } else { 801 };
+    HeightField::from_fn(801, rows, 10.0, -4000.0, -4000.0, |x, _| ridge_height(x)).unwrap()
+}
+
+/// `ridge2d`: 2D, wind 15 m/s along +x, spacing 10 m, region 1200 m × 300 m.
+pub fn ridge2d() -> Domain {
+    let mut cfg = Config::default();
+    cfg.dim = Dim::Two;
+    cfg.particle_spacing_m = 10.0;
+    cfg.half_extent_x_m = 600.0;
+    cfg.height_m = 300.0;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(ridge_terrain(true)).unwrap();
+    d.set_center(0.0, 0.0).unwrap();
+    d.set_global_wind(Vec3::new(15.0, 0.0, 0.0)).unwrap();
+    d
+}
+
+/// `ridge3d`: the ridge extended along y, region 1000 m × 1000 m × 300 m, spacing 20 m.
+pub fn ridge3d(wind: Vec3) -> Domain {
+    let cfg = Config::default();
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(ridge_terrain(false)).unwrap();
+    d.set_center(0.0, 0.0).unwrap();
+    d.set_global_wind(wind).unwrap();
+    d
+}
+
+/// Flat ground at 0 m, large enough for any test domain.
+pub fn flat() -> HeightField {
+    HeightField::new(vec![0.0; 4], 2, 2, 20_000.0, 20_000.0, -10_000.0, -10_000.0).unwrap()
+}
+
+/// The `still` scene: flat ground, no wind, an n×n (2D) or n×n×n (3D)
+/// block of SPH particles filling a 200 m box.
+pub fn still(dim: Dim, n: usize) -> Domain {
+    let size = 200.0;
+    let mut cfg = Config::default();
+    cfg.dim = dim;
+    cfg.particle_spacing_m = size / n as f64;
+    cfg.half_extent_x_m = size / 2.0;
+    cfg.half_extent_y_m = size / 2.0;
+    cfg.height_m = size;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(flat()).unwrap();
+    d
+}
+
+/// Volume of the SPH particles' bounding box (area in 2D), each particle
+/// counted as a cell of one spacing: n^d·Δ^d for the initial lattice.
+pub fn bbox_volume(d: &Domain) -> f64 {
+    let p = d.particles().unwrap();
+    let dx = d.config().particle_spacing_m as f32;
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for i in 0..p.pos.len() {
+        if p.set[i] == Set::Sph {
+            lo = lo.min(p.pos[i]);
+            hi = hi.max(p.pos[i]);
+        }
+    }
+    let e = (hi - lo + Vec3::splat(dx)).as_dvec3();
+    match d.config().dim {
+        Dim::Two => e.x * e.z,
+        Dim::Three => e.x * e.y * e.z,
+    }
+}
+
+/// Lowest height of any fluid particle above the terrain (negative = below).
+pub fn min_clearance(d: &Domain) -> f64 {
+    let p = d.particles().unwrap();
+    let t = d.terrain().unwrap();
+    (0..p.pos.len())
+        .map(|i| {
+            let w = p.world(i);
+            w.z - t.height(w.x, if d.config().dim == Dim::Two { d.center().unwrap().y } else { w.y })
+        })
+        .fold(f64::MAX, f64::min)
+}

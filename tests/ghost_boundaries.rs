@@ -1,0 +1,146 @@
+//! Fixed ghost particles: coverage and depth under the whole footprint, that
+//! they follow the terrain when the domain moves, that they fill the kernel
+//! of particles on the ground, that no fluid particle ever gets below the
+//! terrain, and that free-slip flow along a 45° slope keeps its speed.
+
+mod common;
+
+use common::*;
+use glam::{DVec2, Vec3};
+use std::collections::HashMap;
+use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set};
+
+/// Every probe point of the footprint (spacing Δ/2) has ghosts in its column
+/// whose top layer is within one spacing below the surface and whose bottom
+/// layer is at least one support radius deep; every ghost is below the terrain.
+fn assert_ghosts_cover(d: &Domain) {
+    let g = d.ghosts().unwrap();
+    let t = d.terrain().unwrap();
+    let cfg = d.config();
+    let dx = cfg.particle_spacing_m;
+    let h = cfg.support_radius();
+    let key = |x: f64, y: f64| ((x / dx).floor() as i64, (y / dx).floor() as i64);
+    let mut cols: HashMap<(i64, i64), (f64, f64)> = HashMap::new();
+    for i in 0..g.pos.len() {
+        let w = g.world(i);
+        let f = g.foot[i];
+        let foot = DVec2::new(g.anchor.x + f.x as f64, g.anchor.y + f.y as f64);
+        assert!(w.z < t.height(w.x, w.y), "ghost {i} at {w} is above the terrain ({})", t.height(w.x, w.y));
+        assert!((f.z as f64 - t.height(foot.x, foot.y)).abs() < 1e-3 * dx, "foot point {i} is on the surface");
+        let depth = (g.pos[i] - f).length() as f64;
+        let e = cols.entry(key(foot.x, foot.y)).or_insert((f64::MAX, 0.0));
+        e.0 = e.0.min(depth);
+        e.1 = e.1.max(depth);
+    }
+    let c = d.center().unwrap();
+    let foot = d.region().foot.as_dvec2();
+    let (mut x, mut checked) = (c.x - foot.x + 0.25 * dx, 0);
+    while x < c.x + foot.x {
+        let mut y = c.y - foot.y + 0.25 * dx;
+        while y < c.y + foot.y {
+            let (top, bottom) = cols.get(&key(x, y)).copied().unwrap_or_else(|| panic!("no ghosts under ({x}, {y})"));
+            assert!(top <= dx, "top ghost layer under ({x}, {y}) is {top} m deep");
+            assert!(bottom >= h, "ghost layers under ({x}, {y}) reach only {bottom} m, support radius {h}");
+            checked += 1;
+            y += 0.5 * dx;
+        }
+        x += 0.5 * dx;
+    }
+    assert!(checked > 1000);
+}
+
+#[test]
+fn ghosts_cover_the_footprint_and_follow_the_terrain_when_moved() {
+    let mut d = ridge3d(Vec3::ZERO);
+    assert_ghosts_cover(&d);
+    d.set_center(137.5, 0.0).unwrap();
+    assert_ghosts_cover(&d);
+    // 2 km further, diagonally across the ridge's flank.
+    d.set_center(137.5 - 1000.0, 1732.05).unwrap();
+    assert_ghosts_cover(&d);
+    d.step(0.5).unwrap();
+    assert!(min_clearance(&d) > 0.0);
+}
+
+/// On flat ground the ghosts fill the kernel: the bottom layer's density
+/// equals the interior's within 1% (without ghosts it is ~30% lower).
+#[test]
+fn ground_particles_have_a_filled_kernel() {
+    for dim in [Dim::Two, Dim::Three] {
+        let mut d = still(dim, 10);
+        for _ in 0..20 {
+            d.substep(1.0).unwrap();
+        }
+        let p = d.particles().unwrap();
+        let dx = d.config().particle_spacing_m as f32;
+        let h = d.config().support_radius() as f32;
+        let (mut bottom, mut nb, mut inner, mut ni) = (0.0, 0, 0.0, 0);
+        for i in 0..p.pos.len() {
+            if p.set[i] != Set::Sph {
+                continue;
+            }
+            let z = p.pos[i].z;
+            if z < dx {
+                bottom += p.density[i] as f64;
+                nb += 1;
+            } else if z > h + dx && z < 200.0 - h - dx {
+                inner += p.density[i] as f64;
+                ni += 1;
+            }
+        }
+        let (bottom, inner) = (bottom / nb as f64, inner / ni as f64);
+        assert!(((bottom - inner) / inner).abs() < 0.01, "{dim:?}: bottom {bottom} vs interior {inner}");
+    }
+}
+
+/// `ridge3d` with 30 m/s wind: over 2000 substeps no fluid particle is ever
+/// below the terrain.
+#[test]
+fn no_particle_below_the_ridge_in_strong_wind() {
+    let mut d = ridge3d(Vec3::new(30.0, 0.0, 0.0));
+    for k in 0..2000 {
+        d.substep(1.0).unwrap();
+        let c = min_clearance(&d);
+        assert!(c >= 0.0, "substep {k}: a particle is {c} m below the terrain");
+    }
+}
+
+/// Mean speed along y of the SPH particles within 1.5 Δ of a 45° plane
+/// z = x, in the downstream half of the region, after the flow has covered
+/// 200 m; relative loss against the wind speed.
+fn slope_loss(layout: GhostLayout) -> f64 {
+    let u = 10.0f32;
+    let mut cfg = Config::default();
+    cfg.particle_spacing_m = 10.0;
+    cfg.half_extent_x_m = 60.0;
+    cfg.half_extent_y_m = 150.0;
+    cfg.height_m = 60.0;
+    cfg.max_wind_mps = u as f64;
+    cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
+    cfg.ghost_layout = layout;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(HeightField::from_fn(101, 101, 10.0, -500.0, -500.0, |x, _| x).unwrap()).unwrap();
+    d.set_center(0.0, 0.0).unwrap();
+    d.set_global_wind(Vec3::new(0.0, u, 0.0)).unwrap();
+    d.step(200.0 / u as f64).unwrap();
+    let p = d.particles().unwrap();
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..p.pos.len() {
+        let w = p.world(i);
+        let dist = (w.z - w.x) / std::f64::consts::SQRT_2;
+        if p.set[i] == Set::Sph && dist < 15.0 && w.y > 0.0 && w.x.abs() < 40.0 {
+            sum += p.vel[i].y as f64;
+            n += 1;
+        }
+    }
+    assert!(n > 50, "enough particles next to the wall: {n}");
+    1.0 - sum / n as f64 / u as f64
+}
+
+#[test]
+fn free_slip_along_a_45_degree_slope_keeps_its_speed() {
+    let normal = slope_loss(GhostLayout::Normal);
+    let vertical = slope_loss(GhostLayout::Vertical);
+    println!("speed loss next to a 45° wall over 200 m: normal layout {:.2}%, thesis layout {:.2}%", 100.0 * normal, 100.0 * vertical);
+    assert!(normal < 0.05, "normal layout loses {:.2}%", 100.0 * normal);
+}
