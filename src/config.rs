@@ -26,7 +26,9 @@ impl Dim {
         match n {
             2 => Ok(Dim::Two),
             3 => Ok(Dim::Three),
-            _ => Err(Error::invalid(format!("dimensions is {n}; it must be 2 or 3"))),
+            _ => Err(Error::invalid(format!(
+                "dimensions is {n}; it must be 2 or 3"
+            ))),
         }
     }
 }
@@ -122,7 +124,9 @@ pub struct Config {
     /// speed is ten times the larger of this and the global wind, so that the
     /// Mach number stays at or below 0.1.
     pub max_wind_mps: f64,
-    /// Dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8 (default 0.05).
+    /// Dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8 (default 0.2:
+    /// below ~0.1 a weakly damped mode of the bounded column grows from
+    /// rounding noise, see docs/physics.md).
     pub viscosity_alpha: f64,
     /// Rest density of air, kg/m³ (default 1.225, ISA sea level).
     pub rest_density_kgm3: f64,
@@ -150,7 +154,7 @@ impl Default for Config {
             max_substeps: 10_000,
             smoothing_ratio: 2.0,
             max_wind_mps: 30.0,
-            viscosity_alpha: 0.05,
+            viscosity_alpha: 0.2,
             rest_density_kgm3: 1.225,
             cfl: 0.25,
             near_stiffness: 0.1,
@@ -183,7 +187,9 @@ impl Config {
             ("height_m", self.height_m),
         ] {
             if v > 1.0e6 {
-                return Err(Error::invalid(format!("{name} is {v}; it must be at most 1e6 m")));
+                return Err(Error::invalid(format!(
+                    "{name} is {v}; it must be at most 1e6 m"
+                )));
             }
         }
         if self.height_m < dx {
@@ -208,7 +214,10 @@ impl Config {
             )));
         }
         if self.threads > 1024 {
-            return Err(Error::invalid(format!("threads is {}; at most 1024", self.threads)));
+            return Err(Error::invalid(format!(
+                "threads is {}; at most 1024",
+                self.threads
+            )));
         }
         if self.max_substeps == 0 {
             return Err(Error::invalid("max_substeps is 0; it must be at least 1"));
@@ -221,20 +230,28 @@ impl Config {
         }
         let wmax = positive("max_wind_mps", self.max_wind_mps)?;
         if wmax > 500.0 {
-            return Err(Error::invalid(format!("max_wind_mps is {wmax}; at most 500")));
+            return Err(Error::invalid(format!(
+                "max_wind_mps is {wmax}; at most 500"
+            )));
         }
         let alpha = finite("viscosity_alpha", self.viscosity_alpha)?;
         if !(0.0..=1.0).contains(&alpha) {
-            return Err(Error::invalid(format!("viscosity_alpha is {alpha}; it must be within [0, 1]")));
+            return Err(Error::invalid(format!(
+                "viscosity_alpha is {alpha}; it must be within [0, 1]"
+            )));
         }
         positive("rest_density_kgm3", self.rest_density_kgm3)?;
         let cfl = positive("cfl", self.cfl)?;
         if cfl > 0.5 {
-            return Err(Error::invalid(format!("cfl is {cfl}; it must be within (0, 0.5]")));
+            return Err(Error::invalid(format!(
+                "cfl is {cfl}; it must be within (0, 0.5]"
+            )));
         }
         let near = finite("near_stiffness", self.near_stiffness)?;
         if !(0.0..=10.0).contains(&near) {
-            return Err(Error::invalid(format!("near_stiffness is {near}; it must be within [0, 10]")));
+            return Err(Error::invalid(format!(
+                "near_stiffness is {near}; it must be within [0, 10]"
+            )));
         }
         positive("wind_relaxation_s", self.wind_relaxation_s)?;
         let n = self.particle_estimate();

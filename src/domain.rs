@@ -99,15 +99,24 @@ impl Sim {
         f.density.clear();
         for (n, (xy, agl, set)) in lattice.into_iter().enumerate() {
             let p = xy + c;
-            let z = self.terrain.height(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64) as f32;
-            let grad = ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
+            let z = self
+                .terrain
+                .height(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64)
+                as f32;
+            let grad =
+                ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
             f.pos.push(Vec3::new(p.x, p.y, z + agl));
             f.vel.push(frozen_velocity(self.wind, grad));
             f.set.push(set);
             f.id.push(n as u32);
             f.agl.push(agl);
         }
-        let rho: Vec<f32> = self.fluid.agl.iter().map(|&a| self.frozen_density(a)).collect();
+        let rho: Vec<f32> = self
+            .fluid
+            .agl
+            .iter()
+            .map(|&a| self.frozen_density(a))
+            .collect();
         let f = &mut self.fluid;
         f.density = rho;
         f.resize_work();
@@ -122,7 +131,8 @@ impl Sim {
             anchor: self.anchor,
             center: self.center,
         };
-        self.ghosts.lay(&self.terrain, &self.region, &self.params, spec);
+        self.ghosts
+            .lay(&self.terrain, &self.region, &self.params, spec);
     }
 
     /// Moves the centre; particles change set and wrap as when the flow moves
@@ -168,17 +178,25 @@ impl Sim {
         };
         use rayon::prelude::*;
         let f = &mut self.fluid;
-        (&mut f.pos, &mut f.vel, &mut f.set, &mut f.agl, &mut f.density)
+        (
+            &mut f.pos,
+            &mut f.vel,
+            &mut f.set,
+            &mut f.agl,
+            &mut f.density,
+            &f.id,
+        )
             .into_par_iter()
-            .for_each(|(pos, vel, set, agl, rho)| {
+            .for_each(|(pos, vel, set, agl, rho, &id)| {
                 let xy = Vec2::new(pos.x, pos.y);
                 let rel = xy - c;
                 let shift = region.wrap_shift(rel);
-                let inside = region.inside(rel);
+                let inside = region.inside_for(rel, id);
                 let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
                     let p = Vec2::new(pos.x, pos.y);
                     pos.z = ground(p) + agl;
-                    *vel = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                    *vel =
+                        frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
                 };
                 if shift != Vec2::ZERO {
                     if *set == Set::Sph {
@@ -187,7 +205,7 @@ impl Sim {
                     }
                     pos.x += shift.x;
                     pos.y += shift.y;
-                    let now_inside = region.inside(Vec2::new(pos.x, pos.y) - c);
+                    let now_inside = region.inside_for(Vec2::new(pos.x, pos.y) - c, id);
                     if *set == Set::Ring && now_inside {
                         *set = Set::Sph;
                     }
@@ -300,13 +318,23 @@ impl Domain {
     /// outside the simulated column only. In 2D, y is ignored. Before the first
     /// step the SPH particles are set moving with it too.
     pub fn set_global_wind(&mut self, wind: Vec3) -> Result<()> {
-        for (name, v) in [("wind[0]", wind.x), ("wind[1]", wind.y), ("wind[2]", wind.z)] {
+        for (name, v) in [
+            ("wind[0]", wind.x),
+            ("wind[1]", wind.y),
+            ("wind[2]", wind.z),
+        ] {
             finite(name, v as f64)?;
             if v.abs() > 1000.0 {
-                return Err(Error::invalid(format!("{name} is {v} m/s; at most 1000 m/s")));
+                return Err(Error::invalid(format!(
+                    "{name} is {v} m/s; at most 1000 m/s"
+                )));
             }
         }
-        let wind = if self.cfg.dim == Dim::Two { Vec3::new(wind.x, 0.0, wind.z) } else { wind };
+        let wind = if self.cfg.dim == Dim::Two {
+            Vec3::new(wind.x, 0.0, wind.z)
+        } else {
+            wind
+        };
         self.wind = wind;
         let fresh = self.substeps_total == 0;
         if let Some(sim) = &mut self.sim {
@@ -318,7 +346,8 @@ impl Domain {
             for i in 0..f.len() {
                 if f.set[i] != Set::Sph || fresh {
                     let p = Vec2::new(f.pos[i].x, f.pos[i].y);
-                    f.vel[i] = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                    f.vel[i] =
+                        frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
                 }
             }
         }
@@ -335,9 +364,14 @@ impl Domain {
         finite("x", x)?;
         finite("y", y)?;
         if x.abs() > 1.0e8 || y.abs() > 1.0e8 {
-            return Err(Error::invalid(format!("center ({x}, {y}) is more than 1e8 m from the origin")));
+            return Err(Error::invalid(format!(
+                "center ({x}, {y}) is more than 1e8 m from the origin"
+            )));
         }
-        let sim = self.sim.as_mut().ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        let sim = self
+            .sim
+            .as_mut()
+            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
         self.pool.install(|| sim.move_center(DVec2::new(x, y)));
         Ok(())
     }
@@ -356,7 +390,9 @@ impl Domain {
     pub fn step(&mut self, dt_s: f64) -> Result<()> {
         finite("dt_s", dt_s)?;
         if dt_s <= 0.0 || dt_s > MAX_STEP_S {
-            return Err(Error::invalid(format!("dt_s is {dt_s}; it must be within (0, {MAX_STEP_S}] s")));
+            return Err(Error::invalid(format!(
+                "dt_s is {dt_s}; it must be within (0, {MAX_STEP_S}] s"
+            )));
         }
         self.sim()?;
         let mut remaining = dt_s;
@@ -374,7 +410,11 @@ impl Domain {
                 ));
             }
             let used = self.advance(remaining)?;
-            remaining = if used >= remaining { 0.0 } else { remaining - used };
+            remaining = if used >= remaining {
+                0.0
+            } else {
+                remaining - used
+            };
             taken += 1;
         }
         self.substeps_last = taken;
@@ -385,7 +425,9 @@ impl Domain {
     pub fn substep(&mut self, max_dt: f64) -> Result<f64> {
         finite("max_dt", max_dt)?;
         if max_dt <= 0.0 || max_dt > MAX_STEP_S {
-            return Err(Error::invalid(format!("max_dt is {max_dt}; it must be within (0, {MAX_STEP_S}] s")));
+            return Err(Error::invalid(format!(
+                "max_dt is {max_dt}; it must be within (0, {MAX_STEP_S}] s"
+            )));
         }
         self.sim()?;
         let used = self.advance(max_dt)?;
@@ -395,7 +437,9 @@ impl Domain {
 
     fn advance(&mut self, remaining: f64) -> Result<f64> {
         let sim = self.sim.as_mut().expect("checked by the caller");
-        let out = self.pool.install(|| crate::sph::solver::substep(sim, remaining));
+        let out = self
+            .pool
+            .install(|| crate::sph::solver::substep(sim, remaining));
         self.substeps_total += 1;
         self.sim_time += out.dt;
         if !out.finite {
@@ -488,15 +532,22 @@ impl Domain {
     /// disturbed start, to test that the fluid settles.
     pub fn perturb(&mut self, amplitude_m: f64, seed: u64) -> Result<()> {
         finite("amplitude_m", amplitude_m)?;
-        let sim = self.sim.as_mut().ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        let sim = self
+            .sim
+            .as_mut()
+            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
         if amplitude_m < 0.0 || amplitude_m > 0.5 * sim.region.dx as f64 {
             return Err(Error::invalid(format!(
                 "amplitude_m is {amplitude_m}; it must be within [0, half the particle spacing]"
             )));
         }
-        let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((state >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
         };
         let a = amplitude_m as f32;
@@ -511,7 +562,10 @@ impl Domain {
             if !two_d {
                 p.y += dy;
             }
-            let g = sim.terrain.solid_height(sim.anchor.x + p.x as f64, sim.anchor.y + p.y as f64) as f32;
+            let g = sim
+                .terrain
+                .solid_height(sim.anchor.x + p.x as f64, sim.anchor.y + p.y as f64)
+                as f32;
             p.z = (p.z + dz).max(g + 0.01 * sim.region.dx);
         }
         let sim = self.sim.as_mut().expect("present");
@@ -543,7 +597,11 @@ pub struct Particles<'a> {
 impl Particles<'_> {
     pub fn world(&self, i: usize) -> DVec3 {
         let p = self.pos[i];
-        DVec3::new(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64, p.z as f64)
+        DVec3::new(
+            self.anchor.x + p.x as f64,
+            self.anchor.y + p.y as f64,
+            p.z as f64,
+        )
     }
 }
 
@@ -560,6 +618,10 @@ pub struct GhostView<'a> {
 impl GhostView<'_> {
     pub fn world(&self, i: usize) -> DVec3 {
         let p = self.pos[i];
-        DVec3::new(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64, p.z as f64)
+        DVec3::new(
+            self.anchor.x + p.x as f64,
+            self.anchor.y + p.y as f64,
+            p.z as f64,
+        )
     }
 }

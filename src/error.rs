@@ -58,7 +58,9 @@ pub(crate) fn finite(name: &str, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(Error::invalid(format!("{name} is {value}; it must be finite")))
+        Err(Error::invalid(format!(
+            "{name} is {value}; it must be finite"
+        )))
     }
 }
 

@@ -44,7 +44,7 @@ pub mod terrain;
 pub use config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};
+pub use glam;
 pub use sample::{Sample, Source};
 pub use sph::Set;
 pub use terrain::HeightField;
-pub use glam;

@@ -40,13 +40,20 @@ impl Domain {
         finite("position[1]", point.y)?;
         finite("position[2]", point.z)?;
         let sim = self.sim_ref().ok_or_else(|| {
-            crate::error::Error::new(crate::error::ErrorKind::NoTerrain, "no heightmap has been loaded")
+            crate::error::Error::new(
+                crate::error::ErrorKind::NoTerrain,
+                "no heightmap has been loaded",
+            )
         })?;
         let two_d = sim.two_d();
         let y = if two_d { sim.anchor.y } else { point.y };
         let local = Vec3::new(
             (point.x - sim.anchor.x) as f32,
-            if two_d { 0.0 } else { (point.y - sim.anchor.y) as f32 },
+            if two_d {
+                0.0
+            } else {
+                (point.y - sim.anchor.y) as f32
+            },
             point.z as f32,
         );
         let ground = sim.terrain.height(point.x, y);
@@ -59,7 +66,11 @@ impl Domain {
             source: Source::Global,
         };
         if point.z < ground {
-            return Ok(Sample { wind: Vec3::ZERO, source: Source::BelowGround, ..global });
+            return Ok(Sample {
+                wind: Vec3::ZERO,
+                source: Source::BelowGround,
+                ..global
+            });
         }
         let rel = Vec2::new(local.x, local.y) - sim.center_local();
         if !sim.region.in_footprint(rel) || point.z - ground > sim.region.column_top() as f64 {
@@ -79,8 +90,17 @@ impl Domain {
         if sw <= 1e-6 {
             return Ok(global);
         }
-        let source = if sim.region.inside(rel) { Source::Sph } else { Source::Inflow };
-        Ok(Sample { wind: sv / sw, density: sr / sw, source, ..global })
+        let source = if sim.region.inside(rel) {
+            Source::Sph
+        } else {
+            Source::Inflow
+        };
+        Ok(Sample {
+            wind: sv / sw,
+            density: sr / sw,
+            source,
+            ..global
+        })
     }
 }
 

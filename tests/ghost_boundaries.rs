@@ -25,8 +25,15 @@ fn assert_ghosts_cover(d: &Domain) {
         let w = g.world(i);
         let f = g.foot[i];
         let foot = DVec2::new(g.anchor.x + f.x as f64, g.anchor.y + f.y as f64);
-        assert!(w.z < t.height(w.x, w.y), "ghost {i} at {w} is above the terrain ({})", t.height(w.x, w.y));
-        assert!((f.z as f64 - t.height(foot.x, foot.y)).abs() < 1e-3 * dx, "foot point {i} is on the surface");
+        assert!(
+            w.z < t.height(w.x, w.y),
+            "ghost {i} at {w} is above the terrain ({})",
+            t.height(w.x, w.y)
+        );
+        assert!(
+            (f.z as f64 - t.height(foot.x, foot.y)).abs() < 1e-3 * dx,
+            "foot point {i} is on the surface"
+        );
         let depth = (g.pos[i] - f).length() as f64;
         let e = cols.entry(key(foot.x, foot.y)).or_insert((f64::MAX, 0.0));
         e.0 = e.0.min(depth);
@@ -38,9 +45,18 @@ fn assert_ghosts_cover(d: &Domain) {
     while x < c.x + foot.x {
         let mut y = c.y - foot.y + 0.25 * dx;
         while y < c.y + foot.y {
-            let (top, bottom) = cols.get(&key(x, y)).copied().unwrap_or_else(|| panic!("no ghosts under ({x}, {y})"));
-            assert!(top <= dx, "top ghost layer under ({x}, {y}) is {top} m deep");
-            assert!(bottom >= h, "ghost layers under ({x}, {y}) reach only {bottom} m, support radius {h}");
+            let (top, bottom) = cols
+                .get(&key(x, y))
+                .copied()
+                .unwrap_or_else(|| panic!("no ghosts under ({x}, {y})"));
+            assert!(
+                top <= dx,
+                "top ghost layer under ({x}, {y}) is {top} m deep"
+            );
+            assert!(
+                bottom >= h,
+                "ghost layers under ({x}, {y}) reach only {bottom} m, support radius {h}"
+            );
             checked += 1;
             y += 0.5 * dx;
         }
@@ -89,7 +105,10 @@ fn ground_particles_have_a_filled_kernel() {
             }
         }
         let (bottom, inner) = (bottom / nb as f64, inner / ni as f64);
-        assert!(((bottom - inner) / inner).abs() < 0.01, "{dim:?}: bottom {bottom} vs interior {inner}");
+        assert!(
+            ((bottom - inner) / inner).abs() < 0.01,
+            "{dim:?}: bottom {bottom} vs interior {inner}"
+        );
     }
 }
 
@@ -101,14 +120,20 @@ fn no_particle_below_the_ridge_in_strong_wind() {
     for k in 0..2000 {
         d.substep(1.0).unwrap();
         let c = min_clearance(&d);
-        assert!(c >= 0.0, "substep {k}: a particle is {c} m below the terrain");
+        assert!(
+            c >= 0.0,
+            "substep {k}: a particle is {c} m below the terrain"
+        );
     }
 }
 
 /// Mean speed along y of the SPH particles within 1.5 Δ of a 45° plane
 /// z = x, in the downstream half of the region, after the flow has covered
 /// 200 m; relative loss against the wind speed.
-fn slope_loss(layout: GhostLayout) -> f64 {
+/// Also returns the near-wall particles' mean density over the interior's.
+fn slope_loss(layout: GhostLayout, degrees: f64) -> (f64, f64) {
+    let tan = degrees.to_radians().tan();
+    let cos = degrees.to_radians().cos();
     let u = 10.0f32;
     let mut cfg = Config::default();
     cfg.particle_spacing_m = 10.0;
@@ -119,28 +144,46 @@ fn slope_loss(layout: GhostLayout) -> f64 {
     cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
     cfg.ghost_layout = layout;
     let mut d = Domain::new(cfg).unwrap();
-    d.load_heightmap(HeightField::from_fn(101, 101, 10.0, -500.0, -500.0, |x, _| x).unwrap()).unwrap();
+    d.load_heightmap(HeightField::from_fn(101, 101, 10.0, -500.0, -500.0, |x, _| tan * x).unwrap())
+        .unwrap();
     d.set_center(0.0, 0.0).unwrap();
     d.set_global_wind(Vec3::new(0.0, u, 0.0)).unwrap();
     d.step(200.0 / u as f64).unwrap();
     let p = d.particles().unwrap();
-    let (mut sum, mut n) = (0.0, 0);
+    let (mut sum, mut n, mut rho_wall, mut rho_in, mut n_in) = (0.0, 0, 0.0, 0.0, 0);
     for i in 0..p.pos.len() {
         let w = p.world(i);
-        let dist = (w.z - w.x) / std::f64::consts::SQRT_2;
-        if p.set[i] == Set::Sph && dist < 15.0 && w.y > 0.0 && w.x.abs() < 40.0 {
-            sum += p.vel[i].y as f64;
-            n += 1;
+        let dist = (w.z - tan * w.x) * cos;
+        if p.set[i] == Set::Sph && w.y > 0.0 && w.x.abs() < 40.0 {
+            if dist < 15.0 {
+                sum += p.vel[i].y as f64;
+                rho_wall += p.density[i] as f64;
+                n += 1;
+            } else if dist > 25.0 && dist < 35.0 {
+                rho_in += p.density[i] as f64;
+                n_in += 1;
+            }
         }
     }
-    assert!(n > 50, "enough particles next to the wall: {n}");
-    1.0 - sum / n as f64 / u as f64
+    assert!(
+        n > 50 && n_in > 50,
+        "enough particles next to the wall: {n}, {n_in}"
+    );
+    (
+        1.0 - sum / n as f64 / u as f64,
+        (rho_wall / n as f64) / (rho_in / n_in as f64),
+    )
 }
 
 #[test]
 fn free_slip_along_a_45_degree_slope_keeps_its_speed() {
-    let normal = slope_loss(GhostLayout::Normal);
-    let vertical = slope_loss(GhostLayout::Vertical);
-    println!("speed loss next to a 45° wall over 200 m: normal layout {:.2}%, thesis layout {:.2}%", 100.0 * normal, 100.0 * vertical);
+    let (normal, rho_n) = slope_loss(GhostLayout::Normal, 45.0);
+    let (vertical, rho_v) = slope_loss(GhostLayout::Vertical, 45.0);
+    println!(
+        "next to a 45° wall over 200 m: normal layout loses {:.2}% (wall/interior density {rho_n:.4}), \
+         thesis layout {:.2}% ({rho_v:.4})",
+        100.0 * normal,
+        100.0 * vertical
+    );
     assert!(normal < 0.05, "normal layout loses {:.2}%", 100.0 * normal);
 }

@@ -81,13 +81,19 @@ fn gradients_match_finite_differences() {
             let d_spiky = (spiky(r + e) - spiky(r - e)) / (2.0 * e);
             let g = k.spiky_grad(rij, r as f32);
             let expect = dir * d_spiky as f32;
-            assert!((g - expect).length() <= 1e-3 * expect.length() + 1e-9, "{dim:?} spiky ∇ at r={r}: {g} vs {expect}");
+            assert!(
+                (g - expect).length() <= 1e-3 * expect.length() + 1e-9,
+                "{dim:?} spiky ∇ at r={r}: {g} vs {expect}"
+            );
             // Poly6 gradient.
             let poly6 = |r: f64| k.poly6((r * r) as f32) as f64;
             let d_poly6 = (poly6(r + e) - poly6(r - e)) / (2.0 * e);
             let g = k.poly6_grad(rij, (r * r) as f32);
             let expect = dir * d_poly6 as f32;
-            assert!((g - expect).length() <= 1e-3 * expect.length() + 1e-12, "{dim:?} poly6 ∇ at r={r}: {g} vs {expect}");
+            assert!(
+                (g - expect).length() <= 1e-3 * expect.length() + 1e-12,
+                "{dim:?} poly6 ∇ at r={r}: {g} vs {expect}"
+            );
             // Viscosity Laplacian: W'' + (d−1)/r · W' of the radial profile.
             let w = |r: f64| k.viscosity(r);
             let d1 = (w(r + ev) - w(r - ev)) / (2.0 * ev);
@@ -98,7 +104,10 @@ fn gradients_match_finite_differences() {
             };
             let lap = d2 + dm1 / r * d1;
             let got = k.visc_laplacian(r as f32) as f64;
-            assert!((got - lap).abs() <= 1e-3 * lap.abs(), "{dim:?} viscosity ∇² at r={r}: {got} vs {lap}");
+            assert!(
+                (got - lap).abs() <= 1e-3 * lap.abs(),
+                "{dim:?} viscosity ∇² at r={r}: {got} vs {lap}"
+            );
         }
     }
 }

@@ -6,13 +6,18 @@ use windsph::sph::CellGrid;
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f32 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 40) as f32 / (1u64 << 24) as f32
     }
 }
 
 fn brute(pos: &[Vec3], i: usize, r2: f32) -> Vec<usize> {
-    (0..pos.len()).filter(|&j| (pos[i] - pos[j]).length_squared() < r2).collect()
+    (0..pos.len())
+        .filter(|&j| (pos[i] - pos[j]).length_squared() < r2)
+        .collect()
 }
 
 fn check(pos: Vec<Vec3>, radius: f32, two_d: bool) {
@@ -30,16 +35,31 @@ fn check(pos: Vec<Vec3>, radius: f32, two_d: bool) {
         let mut got = Vec::new();
         grid.for_each_neighbour(&sorted, sorted[i], radius * radius, |j, _, _| got.push(j));
         got.sort_unstable();
-        assert_eq!(got, brute(&sorted, i, radius * radius), "neighbours of particle {i} at {:?}", sorted[i]);
+        assert_eq!(
+            got,
+            brute(&sorted, i, radius * radius),
+            "neighbours of particle {i} at {:?}",
+            sorted[i]
+        );
     }
 }
 
 #[test]
 fn random_clouds_match_brute_force() {
     let mut rng = Lcg(42);
-    for &(n, extent, radius) in &[(2000usize, 100.0f32, 7.0f32), (500, 10.0, 3.3), (3000, 1000.0, 40.0)] {
+    for &(n, extent, radius) in &[
+        (2000usize, 100.0f32, 7.0f32),
+        (500, 10.0, 3.3),
+        (3000, 1000.0, 40.0),
+    ] {
         let pos: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(rng.next() * extent, rng.next() * extent, rng.next() * extent) - Vec3::splat(extent * 0.3))
+            .map(|_| {
+                Vec3::new(
+                    rng.next() * extent,
+                    rng.next() * extent,
+                    rng.next() * extent,
+                ) - Vec3::splat(extent * 0.3)
+            })
             .collect();
         check(pos, radius, false);
     }
@@ -68,14 +88,18 @@ fn points_on_cell_borders_and_grid_edges() {
 #[test]
 fn two_dimensional_slice() {
     let mut rng = Lcg(7);
-    let pos: Vec<Vec3> = (0..3000).map(|_| Vec3::new(rng.next() * 200.0, 0.0, rng.next() * 80.0)).collect();
+    let pos: Vec<Vec3> = (0..3000)
+        .map(|_| Vec3::new(rng.next() * 200.0, 0.0, rng.next() * 80.0))
+        .collect();
     check(pos, 6.0, true);
 }
 
 #[test]
 fn outliers_and_non_finite_points() {
     let mut rng = Lcg(9);
-    let mut pos: Vec<Vec3> = (0..1000).map(|_| Vec3::new(rng.next(), rng.next(), rng.next()) * 50.0).collect();
+    let mut pos: Vec<Vec3> = (0..1000)
+        .map(|_| Vec3::new(rng.next(), rng.next(), rng.next()) * 50.0)
+        .collect();
     pos.push(Vec3::new(1.0e9, 0.0, 0.0));
     pos.push(Vec3::new(1.0e9 + 1.0, 0.0, 0.0));
     pos.push(Vec3::new(-3.0e8, 2.0, 1.0));

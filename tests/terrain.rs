@@ -6,7 +6,16 @@ use windsph::{ErrorKind, HeightField};
 
 fn grid_3x2() -> HeightField {
     // Row 0 is the southern edge: heights[row * cols + col].
-    HeightField::new(vec![0.0, 10.0, 20.0, 5.0, 15.0, 25.0], 3, 2, 100.0, 50.0, 1000.0, 2000.0).unwrap()
+    HeightField::new(
+        vec![0.0, 10.0, 20.0, 5.0, 15.0, 25.0],
+        3,
+        2,
+        100.0,
+        50.0,
+        1000.0,
+        2000.0,
+    )
+    .unwrap()
 }
 
 #[test]
@@ -41,7 +50,17 @@ fn bad_grids_are_refused_with_the_argument_named() {
     let e = HeightField::new(vec![0.0, f32::NAN, 0.0, 0.0], 2, 2, 1.0, 1.0, 0.0, 0.0).unwrap_err();
     assert_eq!(e.kind, ErrorKind::InvalidArgument);
     assert!(e.message.contains("heights[1] is NaN"), "{}", e.message);
-    let e = HeightField::new(vec![0.0; 4], 2, 2, 1.0, 1.0, 0.0, 0.0).and(HeightField::new(vec![0.0, 0.0, f32::INFINITY, 0.0], 2, 2, 1.0, 1.0, 0.0, 0.0)).unwrap_err();
+    let e = HeightField::new(vec![0.0; 4], 2, 2, 1.0, 1.0, 0.0, 0.0)
+        .and(HeightField::new(
+            vec![0.0, 0.0, f32::INFINITY, 0.0],
+            2,
+            2,
+            1.0,
+            1.0,
+            0.0,
+            0.0,
+        ))
+        .unwrap_err();
     assert!(e.message.contains("heights[2] is inf"), "{}", e.message);
     let e = HeightField::new(vec![], 0, 2, 1.0, 1.0, 0.0, 0.0).unwrap_err();
     assert!(e.message.contains("cols is 0"), "{}", e.message);
@@ -59,7 +78,14 @@ fn bad_grids_are_refused_with_the_argument_named() {
 
 /// A wall one cell thick (1 m) and 100 m high on flat ground.
 fn thin_wall() -> HeightField {
-    HeightField::from_fn(41, 3, 1.0, -20.0, -1.0, |x, _| if x.abs() < 0.5 { 100.0 } else { 0.0 }).unwrap()
+    HeightField::from_fn(41, 3, 1.0, -20.0, -1.0, |x, _| {
+        if x.abs() < 0.5 {
+            100.0
+        } else {
+            0.0
+        }
+    })
+    .unwrap()
 }
 
 #[test]
@@ -73,11 +99,19 @@ fn a_fast_particle_does_not_tunnel_through_a_thin_wall() {
     // The wall's flank rises from x = -1 (0 m) to x = 0 (100 m): at 50 m, x = -0.5.
     assert!((hit.point.x + 0.5).abs() < 1e-9, "hit at {:?}", hit.point);
     assert!((hit.point.z - 50.0).abs() < 1e-9);
-    assert!(hit.normal.x < -0.99, "normal faces the particle: {:?}", hit.normal);
+    assert!(
+        hit.normal.x < -0.99,
+        "normal faces the particle: {:?}",
+        hit.normal
+    );
     // Over the top: no hit.
-    assert!(h.sweep(DVec3::new(-10.0, 0.0, 101.0), DVec3::new(10.0, 0.0, 101.0)).is_none());
+    assert!(h
+        .sweep(DVec3::new(-10.0, 0.0, 101.0), DVec3::new(10.0, 0.0, 101.0))
+        .is_none());
     // Diagonal in plan view, crossing the wall between grid lines.
-    let hit = h.sweep(DVec3::new(-7.0, -0.9, 30.0), DVec3::new(9.0, 0.8, 30.0)).unwrap();
+    let hit = h
+        .sweep(DVec3::new(-7.0, -0.9, 30.0), DVec3::new(9.0, 0.8, 30.0))
+        .unwrap();
     assert!((hit.point.x + 0.7).abs() < 1e-9, "{:?}", hit.point);
 }
 
@@ -87,7 +121,9 @@ fn a_fast_particle_does_not_tunnel_through_a_thin_wall() {
 fn sweep_agrees_with_a_fine_walk_on_rough_terrain() {
     let mut s = 12345u64;
     let mut rnd = move || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     let heights: Vec<f32> = (0..30 * 30).map(|_| (rnd() * 40.0) as f32).collect();
@@ -106,7 +142,11 @@ fn sweep_agrees_with_a_fine_walk_on_rough_terrain() {
             (Some(hit), Some(t)) => {
                 hits += 1;
                 // The walk finds the first sample below, at most one step past the crossing.
-                assert!(hit.t <= t + 1e-9 && t - hit.t <= 1.0 / n as f64 + 1e-9, "sweep t={} walk t={t}", hit.t);
+                assert!(
+                    hit.t <= t + 1e-9 && t - hit.t <= 1.0 / n as f64 + 1e-9,
+                    "sweep t={} walk t={t}",
+                    hit.t
+                );
                 let p = hit.point;
                 assert!((p.z - h.tri_height(p.x, p.y)).abs() < 1e-6);
             }

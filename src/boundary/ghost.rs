@@ -32,6 +32,11 @@ use rayon::prelude::*;
 
 /// Finest subdivision of one column.
 const MAX_SUBDIVISION: usize = 16;
+/// Coarsest subdivision of one column in the normal layout. Fluid sliding
+/// over ghosts on the particle lattice sees its density ripple by 0.6% (2D) /
+/// 0.5% (3D) with period Δ, a forcing that disturbs every moving flow; with
+/// two sub-columns per spacing the ripple is 0.04% / 0.014%.
+const MIN_SUBDIVISION: usize = 2;
 
 #[derive(Clone, Debug, Default)]
 pub struct Ghosts {
@@ -77,7 +82,13 @@ impl Ghosts {
 
     /// Lays the ghosts under the footprint around `spec.center`, unless the
     /// current layout already covers the same columns in the same frame.
-    pub fn lay(&mut self, terrain: &HeightField, region: &Region, params: &Params, spec: LayoutSpec) {
+    pub fn lay(
+        &mut self,
+        terrain: &HeightField,
+        region: &Region,
+        params: &Params,
+        spec: LayoutSpec,
+    ) {
         let dx = region.dx as f64;
         let margin = dx;
         let lo = spec.lattice_origin;
@@ -100,6 +111,10 @@ impl Ghosts {
         let h = params.kernels.h as f64;
         let layers = (h / dx + 0.5).ceil() as usize;
         let two_d = region.dim == Dim::Two;
+        let kappa = match spec.layout {
+            GhostLayout::Normal => mass_calibration(params, layers, MIN_SUBDIVISION),
+            GhostLayout::Vertical => 1.0,
+        };
         self.pos.clear();
         self.mirror.clear();
         self.normal.clear();
@@ -108,19 +123,27 @@ impl Ghosts {
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let cx = lo.x + (i as f64 + 0.5) * dx;
-                let cy = if two_d { spec.anchor.y } else { lo.y + (j as f64 + 0.5) * dx };
+                let cy = if two_d {
+                    spec.anchor.y
+                } else {
+                    lo.y + (j as f64 + 0.5) * dx
+                };
                 let s = match spec.layout {
                     GhostLayout::Vertical => 1,
                     GhostLayout::Normal => {
                         let nz = surface_normal(terrain, cx, cy, two_d).z;
-                        ((1.0 / nz - 0.15).ceil() as usize).clamp(1, MAX_SUBDIVISION)
+                        ((1.0 / nz - 0.15).ceil() as usize).clamp(MIN_SUBDIVISION, MAX_SUBDIVISION)
                     }
                 };
                 let sy = if two_d { 1 } else { s };
                 for b in 0..sy {
                     for a in 0..s {
                         let fx = cx + ((a as f64 + 0.5) / s as f64 - 0.5) * dx;
-                        let fy = if two_d { cy } else { cy + ((b as f64 + 0.5) / s as f64 - 0.5) * dx };
+                        let fy = if two_d {
+                            cy
+                        } else {
+                            cy + ((b as f64 + 0.5) / s as f64 - 0.5) * dx
+                        };
                         let n = surface_normal(terrain, fx, fy, two_d);
                         let f = glam::DVec3::new(fx, fy, terrain.height(fx, fy));
                         let (offset, weight) = match spec.layout {
@@ -133,7 +156,11 @@ impl Ghosts {
                             let local = |p: glam::DVec3| {
                                 Vec3::new(
                                     (p.x - spec.anchor.x) as f32,
-                                    if two_d { 0.0 } else { (p.y - spec.anchor.y) as f32 },
+                                    if two_d {
+                                        0.0
+                                    } else {
+                                        (p.y - spec.anchor.y) as f32
+                                    },
                                     p.z as f32,
                                 )
                             };
@@ -141,7 +168,7 @@ impl Ghosts {
                             self.mirror.push(local(m));
                             self.foot.push(local(f));
                             self.normal.push(n.as_vec3());
-                            self.mass.push(params.mass * weight as f32);
+                            self.mass.push(params.mass * (weight * kappa) as f32);
                         }
                     }
                 }
@@ -154,7 +181,8 @@ impl Ghosts {
         self.pressure.resize(n, 0.0);
         self.vel.clear();
         self.vel.resize(n, Vec3::ZERO);
-        self.grid.build(&self.pos, params.kernels.h, two_d, &mut self.perm);
+        self.grid
+            .build(&self.pos, params.kernels.h, two_d, &mut self.perm);
         let perm = &self.perm;
         crate::sph::grid::permute(&mut self.pos, perm, &mut self.scratch_v);
         crate::sph::grid::permute(&mut self.mirror, perm, &mut self.scratch_v);
@@ -211,6 +239,44 @@ impl Ghosts {
                 };
             });
     }
+}
+
+/// Factor on ghost masses so that, over flat ground, a fluid particle of the
+/// bottom layer gets the same ghost contribution from `s`-fold subdivided
+/// ghost layers (averaged over horizontal offsets, as the fluid slides) as
+/// from layers on its own lattice, where the particle mass is calibrated.
+pub fn mass_calibration(params: &Params, layers: usize, s: usize) -> f64 {
+    let k = params.kernels;
+    let dx = params.dx as f64;
+    let reach = (k.h as f64 / dx).ceil() as i64 + 1;
+    let three = params.dim == Dim::Three;
+    let w = |x: f64, y: f64, z: f64| k.poly6((x * x + y * y + z * z) as f32) as f64;
+    let (mut lattice, mut sub) = (0.0, 0.0);
+    let offsets = 8;
+    for layer in 0..layers {
+        let z = (0.5 + layer as f64 + 0.5) * dx;
+        for i in -reach..=reach {
+            let jr = if three { -reach..=reach } else { 0..=0 };
+            for j in jr {
+                lattice += w(i as f64 * dx, j as f64 * dx, z);
+                for o in 0..offsets {
+                    let d = o as f64 / offsets as f64;
+                    for a in 0..s {
+                        let x = (i as f64 + d + (a as f64 + 0.5) / s as f64 - 0.5) * dx;
+                        if three {
+                            for b in 0..s {
+                                let y = (j as f64 + d + (b as f64 + 0.5) / s as f64 - 0.5) * dx;
+                                sub += w(x, y, z) / (s * s * offsets) as f64;
+                            }
+                        } else {
+                            sub += w(x, 0.0, z) / (s * offsets) as f64;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    lattice / sub
 }
 
 /// Upward unit normal of the terrain; in 2D, of the x–z profile only.

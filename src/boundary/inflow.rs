@@ -4,6 +4,13 @@
 //! are frozen: rest (or hydrostatic) density, the global wind's velocity, and a
 //! stored height above ground that they keep as they move.
 //!
+//! Each particle crosses the threshold at its own offset from it, a fraction
+//! of a spacing in [−Δ/2, Δ/2) derived from its id: a plane of the lattice
+//! then enters over the time it takes to move one spacing instead of all in
+//! one substep, and the SPH set's count stays steady. The ring is wide enough
+//! (h + Δ/2) that every SPH particle still has a full kernel of ring
+//! particles outside it.
+//!
 //! The region plus the ring is the *footprint*, a rectangle whose sides are a
 //! whole number of lattice spacings. A particle leaving the footprint re-enters
 //! on the opposite side (periodic wrap), for any horizontal wind direction and
@@ -35,7 +42,7 @@ impl Region {
     pub fn new(cfg: &Config) -> Region {
         let dx = cfg.particle_spacing_m;
         let h = cfg.support_radius();
-        let ring = (h / dx - 1e-9).ceil().max(1.0) as usize;
+        let ring = ((h + 0.5 * dx) / dx - 1e-9).ceil().max(1.0) as usize;
         let across = |half: f64| (2.0 * half / dx - 1e-9).ceil().max(1.0) as usize + 2 * ring;
         let cx = across(cfg.half_extent_x_m);
         let (cy, half_y) = match cfg.dim {
@@ -62,7 +69,27 @@ impl Region {
     /// Whether a point (relative to the centre) lies inside the SPH region.
     #[inline]
     pub fn inside(&self, rel: Vec2) -> bool {
-        rel.x.abs() < self.half.x && (self.dim == Dim::Two || rel.y.abs() < self.half.y)
+        self.inside_by(rel, 0.0)
+    }
+
+    /// Offset of particle `id`'s own threshold: a golden-ratio sequence in
+    /// [−Δ/2, Δ/2), so that neighbouring ids spread evenly.
+    #[inline]
+    pub fn threshold_offset(&self, id: u32) -> f32 {
+        let f = (id as f64 * 0.618_033_988_749_894_9).fract() as f32;
+        (f - 0.5) * self.dx
+    }
+
+    /// Whether particle `id` at `rel` is past its own threshold, inside.
+    #[inline]
+    pub fn inside_for(&self, rel: Vec2, id: u32) -> bool {
+        self.inside_by(rel, self.threshold_offset(id))
+    }
+
+    #[inline]
+    fn inside_by(&self, rel: Vec2, offset: f32) -> bool {
+        rel.x.abs() < self.half.x + offset
+            && (self.dim == Dim::Two || rel.y.abs() < self.half.y + offset)
     }
 
     /// Whether a point lies inside the footprint.
@@ -71,13 +98,14 @@ impl Region {
         rel.x.abs() < self.foot.x && (self.dim == Dim::Two || rel.y.abs() < self.foot.y)
     }
 
-    /// Fraction of a particle (a cube of one spacing) that lies inside the SPH
-    /// region: the weight of the SPH forces as a particle enters (thesis 3.3).
+    /// Fraction of particle `id` (a cube of one spacing) that lies past its
+    /// threshold: the weight of the SPH forces as it enters (thesis 3.3).
     #[inline]
-    pub fn blend(&self, rel: Vec2) -> f32 {
-        let mut d = self.half.x - rel.x.abs();
+    pub fn blend(&self, rel: Vec2, id: u32) -> f32 {
+        let o = self.threshold_offset(id);
+        let mut d = self.half.x + o - rel.x.abs();
         if self.dim == Dim::Three {
-            d = d.min(self.half.y - rel.y.abs());
+            d = d.min(self.half.y + o - rel.y.abs());
         }
         (d / self.dx + 0.5).clamp(0.0, 1.0)
     }
@@ -95,12 +123,16 @@ impl Region {
             }
         };
         let sx = axis(rel.x, self.foot.x);
-        let sy = if self.dim == Dim::Three { axis(rel.y, self.foot.y) } else { 0.0 };
+        let sy = if self.dim == Dim::Three {
+            axis(rel.y, self.foot.y)
+        } else {
+            0.0
+        };
         Vec2::new(sx, sy)
     }
 
     /// The initial lattice, relative to the centre: (position xy, height above
-    /// ground, set) of every fluid, ring and lid particle.
+    /// ground, set) of every fluid, ring and lid particle, the n-th with id n.
     pub fn lattice(&self) -> Vec<(Vec2, f32, Set)> {
         let [cx, cy] = self.columns;
         let mut out = Vec::with_capacity(cx * cy * (self.layers + self.lid_layers));
@@ -112,9 +144,13 @@ impl Region {
                     Dim::Two => 0.0,
                 };
                 let xy = Vec2::new(x, y);
-                let column = if self.inside(xy) { Set::Sph } else { Set::Ring };
                 for k in 0..self.layers {
-                    out.push((xy, (k as f32 + 0.5) * self.dx, column));
+                    let set = if self.inside_for(xy, out.len() as u32) {
+                        Set::Sph
+                    } else {
+                        Set::Ring
+                    };
+                    out.push((xy, (k as f32 + 0.5) * self.dx, set));
                 }
                 for k in 0..self.lid_layers {
                     out.push((xy, self.column_top() + (k as f32 + 0.5) * self.dx, Set::Lid));

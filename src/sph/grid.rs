@@ -58,7 +58,11 @@ impl CellGrid {
                 || (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
                 |a, b| (a.0.min(b.0), a.1.max(b.1)),
             );
-        let (lo, hi) = if lo.x > hi.x { (Vec3::ZERO, Vec3::ZERO) } else { (lo, hi) };
+        let (lo, hi) = if lo.x > hi.x {
+            (Vec3::ZERO, Vec3::ZERO)
+        } else {
+            (lo, hi)
+        };
         let extent = hi - lo;
         let mut cell = radius / REACH as f32 * (1.0 + CELL_SLACK);
         let widest = extent.max_element() as f64;
@@ -105,8 +109,16 @@ impl CellGrid {
     }
 
     fn dims_for(&self, extent: Vec3, cell: f32) -> [usize; 3] {
-        let along = |e: f32| ((e / cell).floor() as usize).saturating_add(1).min(MAX_CELLS_PER_AXIS);
-        [along(extent.x), if self.two_d { 1 } else { along(extent.y) }, along(extent.z)]
+        let along = |e: f32| {
+            ((e / cell).floor() as usize)
+                .saturating_add(1)
+                .min(MAX_CELLS_PER_AXIS)
+        };
+        [
+            along(extent.x),
+            if self.two_d { 1 } else { along(extent.y) },
+            along(extent.z),
+        ]
     }
 
     #[inline(always)]
@@ -114,7 +126,11 @@ impl CellGrid {
         let f = (p - self.origin) * self.inv_cell;
         // `as usize` saturates: negative and NaN go to 0, huge to usize::MAX.
         let c = |v: f32, n: usize| (v.floor() as usize).min(n - 1);
-        [c(f.x, self.n[0]), if self.two_d { 0 } else { c(f.y, self.n[1]) }, c(f.z, self.n[2])]
+        [
+            c(f.x, self.n[0]),
+            if self.two_d { 0 } else { c(f.y, self.n[1]) },
+            c(f.z, self.n[2]),
+        ]
     }
 
     #[inline(always)]

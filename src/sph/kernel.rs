@@ -38,7 +38,11 @@ pub struct Kernels {
 impl Kernels {
     pub fn new(dim: Dim, h: f64) -> Self {
         let (poly6_k, spiky_k, visc_lap_k) = match dim {
-            Dim::Two => (4.0 / (PI * h.powi(8)), 10.0 / (PI * h.powi(5)), 40.0 / (PI * h.powi(5))),
+            Dim::Two => (
+                4.0 / (PI * h.powi(8)),
+                10.0 / (PI * h.powi(5)),
+                40.0 / (PI * h.powi(5)),
+            ),
             Dim::Three => (
                 315.0 / (64.0 * PI * h.powi(9)),
                 15.0 / (PI * h.powi(6)),

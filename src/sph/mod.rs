@@ -73,7 +73,11 @@ impl Params {
             b: 0.0,
             nu: 0.0,
             near_k: 0.0,
-            gravity: if cfg.flags.contains(Flags::GRAVITY) { G } else { 0.0 },
+            gravity: if cfg.flags.contains(Flags::GRAVITY) {
+                G
+            } else {
+                0.0
+            },
             drive_rate: if cfg.flags.contains(Flags::WIND_DRIVE) {
                 (1.0 / cfg.wind_relaxation_s) as f32
             } else {
@@ -82,7 +86,11 @@ impl Params {
             cfl: cfg.cfl as f32,
             pressure_kernel: cfg.pressure_kernel,
             max_wind: cfg.max_wind_mps as f32,
-            alpha: if cfg.flags.contains(Flags::VISCOSITY) { cfg.viscosity_alpha as f32 } else { 0.0 },
+            alpha: if cfg.flags.contains(Flags::VISCOSITY) {
+                cfg.viscosity_alpha as f32
+            } else {
+                0.0
+            },
             near_stiffness: if cfg.flags.contains(Flags::NEAR_DENSITY) {
                 cfg.near_stiffness as f32
             } else {
@@ -188,7 +196,8 @@ impl Fluid {
 
     /// Rebuilds the neighbour grid and sorts the particles by cell.
     pub fn sort(&mut self, radius: f32, dim: Dim) {
-        self.grid.build(&self.pos, radius, dim == Dim::Two, &mut self.perm);
+        self.grid
+            .build(&self.pos, radius, dim == Dim::Two, &mut self.perm);
         let perm = &self.perm;
         grid::permute(&mut self.pos, perm, &mut self.scratch_v);
         grid::permute(&mut self.vel, perm, &mut self.scratch_v);

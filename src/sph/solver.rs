@@ -5,8 +5,8 @@
 //! order: the result does not depend on the number of threads.
 
 use crate::boundary::{frozen_velocity, ghost};
-use crate::domain::Sim;
 use crate::config::PressureKernel;
+use crate::domain::Sim;
 use crate::sph::{Kernels, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
@@ -56,30 +56,33 @@ fn density(sim: &mut Sim) {
     let f = &mut sim.fluid;
     let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
     let g = &sim.ghosts;
-    (&mut f.density, &mut f.near).into_par_iter().enumerate().for_each(|(i, (rho, near))| {
-        if set[i] != Set::Sph {
-            *near = 0.0;
-            return;
-        }
-        let xi = pos[i];
-        let (mut d, mut dn) = (0.0f32, 0.0f32);
-        grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
-            d += k.poly6(r2);
-            if near_on && j != i && r2 < nk.h2 {
-                dn += nk.spiky(r2.sqrt());
+    (&mut f.density, &mut f.near)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(i, (rho, near))| {
+            if set[i] != Set::Sph {
+                *near = 0.0;
+                return;
             }
+            let xi = pos[i];
+            let (mut d, mut dn) = (0.0f32, 0.0f32);
+            grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
+                d += k.poly6(r2);
+                if near_on && j != i && r2 < nk.h2 {
+                    dn += nk.spiky(r2.sqrt());
+                }
+            });
+            d *= p.mass;
+            dn *= p.mass;
+            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
+                d += g.mass[j] * k.poly6(r2);
+                if near_on && r2 < nk.h2 {
+                    dn += g.mass[j] * nk.spiky(r2.sqrt());
+                }
+            });
+            *rho = d;
+            *near = dn;
         });
-        d *= p.mass;
-        dn *= p.mass;
-        g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
-            d += g.mass[j] * k.poly6(r2);
-            if near_on && r2 < nk.h2 {
-                dn += g.mass[j] * nk.spiky(r2.sqrt());
-            }
-        });
-        *rho = d;
-        *near = dn;
-    });
 }
 
 fn pressure(sim: &mut Sim) {
@@ -87,8 +90,10 @@ fn pressure(sim: &mut Sim) {
     let top = sim.region.column_top();
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
-    (&mut f.pressure, &mut f.near, &f.density).into_par_iter().enumerate().for_each(
-        |(i, (pr, near, rho))| {
+    (&mut f.pressure, &mut f.near, &f.density)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(i, (pr, near, rho))| {
             if set[i] == Set::Sph {
                 *pr = p.pressure(*rho);
                 *near *= p.near_k;
@@ -96,8 +101,7 @@ fn pressure(sim: &mut Sim) {
                 *pr = p.hydrostatic(agl[i], top);
                 *near = 0.0;
             }
-        },
-    );
+        });
 }
 
 /// The global wind force: a uniform acceleration that relaxes the mean
@@ -132,7 +136,16 @@ fn forces(sim: &mut Sim, drive: Vec3) {
     let c = sim.center_local();
     let region = sim.region;
     let f = &mut sim.fluid;
-    let (pos, vel, set, rho, pr, near, grid) = (&f.pos, &f.vel, &f.set, &f.density, &f.pressure, &f.near, &f.grid);
+    let (pos, vel, set, rho, pr, near, grid) = (
+        &f.pos,
+        &f.vel,
+        &f.set,
+        &f.density,
+        &f.pressure,
+        &f.near,
+        &f.grid,
+    );
+    let id = &f.id;
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
         if set[i] != Set::Sph {
@@ -171,7 +184,7 @@ fn forces(sim: &mut Sim, drive: Vec3) {
             }
         });
         let a = -ap + av * (p.nu * p.rho0 / ri) + body;
-        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c);
+        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, id[i]);
     });
 }
 
@@ -195,7 +208,13 @@ fn stable_dt(sim: &Sim, max_dt: f64) -> f64 {
         .par_iter()
         .zip(f.accel.par_iter())
         .zip(f.set.par_iter())
-        .map(|((v, a), s)| if *s == Set::Sph { (v.length_squared(), a.length_squared()) } else { (0.0, 0.0) })
+        .map(|((v, a), s)| {
+            if *s == Set::Sph {
+                (v.length_squared(), a.length_squared())
+            } else {
+                (0.0, 0.0)
+            }
+        })
         .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
     let dx = p.dx as f64;
     let vmax = (vmax2 as f64).sqrt().max(sim.wind.length() as f64);
@@ -244,13 +263,18 @@ fn integrate(sim: &mut Sim, dt: f32) -> bool {
             if let Some(hit) = terrain.sweep(w0, w1) {
                 let n = hit.normal.as_vec3();
                 let at = hit.point + hit.normal * eps as f64;
-                x1 = Vec3::new((at.x - anchor.x) as f32, (at.y - anchor.y) as f32, at.z as f32);
+                x1 = Vec3::new(
+                    (at.x - anchor.x) as f32,
+                    (at.y - anchor.y) as f32,
+                    at.z as f32,
+                );
                 let vn = v.dot(n);
                 if vn < 0.0 {
                     *v -= n * vn;
                 }
             }
-            let floor = terrain.solid_height(anchor.x + x1.x as f64, anchor.y + x1.y as f64) as f32 + eps;
+            let floor =
+                terrain.solid_height(anchor.x + x1.x as f64, anchor.y + x1.y as f64) as f32 + eps;
             if x1.z < floor {
                 x1.z = floor;
                 if v.z < 0.0 {
@@ -305,5 +329,7 @@ pub(crate) fn chunked_sum(n: usize, f: impl Fn(usize) -> (DVec3, usize) + Sync) 
             acc
         })
         .collect();
-    parts.into_iter().fold((DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    parts
+        .into_iter()
+        .fold((DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }

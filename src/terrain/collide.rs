@@ -38,8 +38,16 @@ impl HeightField {
         let mut j = v0.floor() as i64;
         let step_i: i64 = if du > 0.0 { 1 } else { -1 };
         let step_j: i64 = if dv > 0.0 { 1 } else { -1 };
-        let t_delta_u = if du != 0.0 { 1.0 / du.abs() } else { f64::INFINITY };
-        let t_delta_v = if dv != 0.0 { 1.0 / dv.abs() } else { f64::INFINITY };
+        let t_delta_u = if du != 0.0 {
+            1.0 / du.abs()
+        } else {
+            f64::INFINITY
+        };
+        let t_delta_v = if dv != 0.0 {
+            1.0 / dv.abs()
+        } else {
+            f64::INFINITY
+        };
         let mut t_max_u = if du > 0.0 {
             (i as f64 + 1.0 - u0) / du
         } else if du < 0.0 {
@@ -59,10 +67,16 @@ impl HeightField {
             let t_exit = t_max_u.min(t_max_v).min(1.0);
             let z_lo = (p0.z + dz * t_enter).min(p0.z + dz * t_exit);
             if z_lo <= self.cell_max(i, j) {
-                if let Some(hit) = self.sweep_cell(i, j, (u0, v0, p0.z), (du, dv, dz), t_enter, t_exit) {
+                if let Some(hit) =
+                    self.sweep_cell(i, j, (u0, v0, p0.z), (du, dv, dz), t_enter, t_exit)
+                {
                     let point = p0 + (p1 - p0) * hit.0;
                     let normal = DVec3::new(-hit.1 / cx, -hit.2 / cy, 1.0).normalize();
-                    return Some(Hit { t: hit.0, point, normal });
+                    return Some(Hit {
+                        t: hit.0,
+                        point,
+                        normal,
+                    });
                 }
             }
             if t_exit >= 1.0 {

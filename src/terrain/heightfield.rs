@@ -162,7 +162,12 @@ impl HeightField {
 
     #[inline]
     fn corners(&self, i: i64, j: i64) -> [f64; 4] {
-        [self.corner(i, j), self.corner(i + 1, j), self.corner(i, j + 1), self.corner(i + 1, j + 1)]
+        [
+            self.corner(i, j),
+            self.corner(i + 1, j),
+            self.corner(i, j + 1),
+            self.corner(i + 1, j + 1),
+        ]
     }
 
     /// Bilinear height at a world point, m.

@@ -85,7 +85,14 @@ pub fn min_clearance(d: &Domain) -> f64 {
     (0..p.pos.len())
         .map(|i| {
             let w = p.world(i);
-            w.z - t.height(w.x, if d.config().dim == Dim::Two { d.center().unwrap().y } else { w.y })
+            w.z - t.height(
+                w.x,
+                if d.config().dim == Dim::Two {
+                    d.center().unwrap().y
+                } else {
+                    w.y
+                },
+            )
         })
         .fold(f64::MAX, f64::min)
 }

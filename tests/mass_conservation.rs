@@ -1,0 +1,127 @@
+//! Particle count and mass of the SPH, ring and lid sets are exactly constant
+//! while the wind blows from any direction and while the domain moves; every
+//! particle id is present exactly once; the SPH set's count varies by less
+//! than 2%.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use windsph::{Config, Domain, HeightField, Set, Stats};
+
+/// Rolling terrain, so that heights above ground matter when particles wrap.
+fn hills() -> HeightField {
+    HeightField::from_fn(401, 401, 10.0, -2000.0, -2000.0, |x, y| {
+        30.0 * (x / 170.0).sin() * (y / 230.0).cos() + 20.0
+    })
+    .unwrap()
+}
+
+fn small_domain() -> Domain {
+    let mut cfg = Config::default();
+    cfg.particle_spacing_m = 10.0;
+    cfg.half_extent_x_m = 50.0;
+    cfg.half_extent_y_m = 50.0;
+    cfg.height_m = 100.0;
+    cfg.max_wind_mps = 15.0;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(hills()).unwrap();
+    d
+}
+
+fn moving_count(s: &Stats) -> u64 {
+    s.sph_particles + s.inflow_particles + s.lid_particles
+}
+
+fn assert_ids_once(d: &Domain, n: usize) {
+    let p = d.particles().unwrap();
+    assert_eq!(p.id.len(), n);
+    let mut seen = vec![false; n];
+    for &id in p.id {
+        assert!((id as usize) < n, "id {id} out of range");
+        assert!(!seen[id as usize], "id {id} present twice");
+        seen[id as usize] = true;
+    }
+    assert!(seen.iter().all(|&s| s), "an id is missing");
+}
+
+/// Tolerance on the total mass: 1e-12 relative (it is computed from the
+/// constant count, so it must be exactly equal).
+fn assert_mass(s: &Stats, m0: f64) {
+    assert!(
+        ((s.total_mass_kg - m0) / m0).abs() <= 1e-12,
+        "mass {} vs {m0}",
+        s.total_mass_kg
+    );
+}
+
+#[test]
+fn wind_from_every_direction() {
+    for k in 0..8 {
+        let dir = (k as f32 * 45.0).to_radians();
+        let mut d = small_domain();
+        d.set_global_wind(Vec3::new(12.0 * dir.sin(), 12.0 * dir.cos(), 0.0))
+            .unwrap();
+        let s0 = d.stats();
+        let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
+        let (mut lo, mut hi) = (sph0, sph0);
+        for _ in 0..5000 {
+            d.substep(1.0).unwrap();
+            let s = d.stats();
+            assert_eq!(moving_count(&s), n0);
+            assert_mass(&s, m0);
+            lo = lo.min(s.sph_particles as f64);
+            hi = hi.max(s.sph_particles as f64);
+        }
+        assert_ids_once(&d, n0 as usize);
+        let spread = (hi - lo) / sph0;
+        println!(
+            "wind toward {}°: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
+            k * 45,
+            100.0 * spread
+        );
+        // Particles cross the threshold one by one (each at its own offset)
+        // as the flow carries them; the count varies by less than 2%.
+        assert!(
+            spread < 0.02,
+            "wind toward {}°: SPH count varies by {:.2}%",
+            k * 45,
+            100.0 * spread
+        );
+        // The flow carried particles through the ring: ids left the region.
+        let p = d.particles().unwrap();
+        assert!(p.set.iter().any(|s| *s == Set::Ring));
+    }
+}
+
+#[test]
+fn moving_the_domain_one_kilometre_in_one_hundred_steps() {
+    let mut d = small_domain();
+    d.set_global_wind(Vec3::new(8.0, -5.0, 0.0)).unwrap();
+    let s0 = d.stats();
+    let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
+    let (cx, cy) = d.terrain().unwrap().center();
+    let (mut lo, mut hi) = (sph0, sph0);
+    for k in 1..=100 {
+        // 10 m per step towards the north-east: 1 km in all.
+        let f = k as f64 * 10.0 / std::f64::consts::SQRT_2;
+        d.set_center(cx + f, cy + f).unwrap();
+        d.step(1.0 / 30.0).unwrap();
+        let s = d.stats();
+        assert_eq!(moving_count(&s), n0);
+        assert_mass(&s, m0);
+        lo = lo.min(s.sph_particles as f64);
+        hi = hi.max(s.sph_particles as f64);
+        assert!(
+            min_clearance(&d) > 0.0,
+            "step {k}: a particle is below the terrain"
+        );
+    }
+    assert_ids_once(&d, n0 as usize);
+    let spread = (hi - lo) / sph0;
+    println!(
+        "moving: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
+        100.0 * spread
+    );
+    assert!(spread < 0.02, "SPH count varies by {:.2}%", 100.0 * spread);
+}
