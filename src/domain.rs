@@ -78,12 +78,7 @@ impl Sim {
     /// Density of a frozen particle at height `agl` above ground.
     #[inline]
     pub fn frozen_density(&self, agl: f32) -> f32 {
-        let p = self.params.hydrostatic(agl, self.region.column_top());
-        if p == 0.0 {
-            self.params.rho0
-        } else {
-            self.params.density(p)
-        }
+        frozen_density(&self.params, agl, self.region.column_top())
     }
 
     /// Fills the footprint with the lattice, all moving with the global wind.
@@ -168,14 +163,7 @@ impl Sim {
         let (terrain, anchor, params) = (&self.terrain, self.anchor, self.params);
         let top = region.column_top();
         let ground = |p: Vec2| terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-        let frozen_rho = |agl: f32| {
-            let p = params.hydrostatic(agl, top);
-            if p == 0.0 {
-                params.rho0
-            } else {
-                params.density(p)
-            }
-        };
+        let frozen_rho = |agl: f32| frozen_density(&params, agl, top);
         use rayon::prelude::*;
         let f = &mut self.fluid;
         (
@@ -220,6 +208,18 @@ impl Sim {
                     *set = Set::Sph;
                 }
             });
+    }
+}
+
+/// Density of a frozen (ring or lid) particle at `agl` below a column top
+/// `top`: rest density, or hydrostatic with gravity.
+#[inline]
+fn frozen_density(params: &Params, agl: f32, top: f32) -> f32 {
+    let p = params.hydrostatic(agl, top);
+    if p == 0.0 {
+        params.rho0
+    } else {
+        params.density(p)
     }
 }
 

@@ -5,7 +5,8 @@
 //! stored height above ground that they keep as they move.
 //!
 //! Each particle crosses the threshold at its own offset from it, a fraction
-//! of a spacing in [−Δ/2, Δ/2) derived from its id: a plane of the lattice
+//! of a spacing in [−Δ/2, Δ/2) derived from its id (see
+//! [`Region::threshold_offset`]): a plane of the lattice
 //! then enters over the time it takes to move one spacing instead of all in
 //! one substep, and the SPH set's count stays steady. The ring is wide enough
 //! (h + Δ/2) that every SPH particle still has a full kernel of ring
@@ -69,15 +70,18 @@ impl Region {
     /// Whether a point (relative to the centre) lies inside the SPH region.
     #[inline]
     pub fn inside(&self, rel: Vec2) -> bool {
-        self.inside_by(rel, 0.0)
+        self.inside_by(rel, Vec2::ZERO)
     }
 
-    /// Offset of particle `id`'s own threshold: a golden-ratio sequence in
-    /// [−Δ/2, Δ/2), so that neighbouring ids spread evenly.
+    /// Offsets of particle `id`'s own thresholds across x and y, in
+    /// [−Δ/2, Δ/2): two low-discrepancy sequences over the ids (fractions of
+    /// id/φ and id/ρ, φ the golden ratio and ρ the plastic number), so that
+    /// the particles of any lattice plane spread evenly over the band and
+    /// the two axes are independent.
     #[inline]
-    pub fn threshold_offset(&self, id: u32) -> f32 {
-        let f = (id as f64 * 0.618_033_988_749_894_9).fract() as f32;
-        (f - 0.5) * self.dx
+    pub fn threshold_offset(&self, id: u32) -> Vec2 {
+        let f = |a: f64| ((id as f64 * a).fract() as f32 - 0.5) * self.dx;
+        Vec2::new(f(0.618_033_988_749_894_9), f(0.754_877_666_246_692_7))
     }
 
     /// Whether particle `id` at `rel` is past its own threshold, inside.
@@ -87,9 +91,9 @@ impl Region {
     }
 
     #[inline]
-    fn inside_by(&self, rel: Vec2, offset: f32) -> bool {
-        rel.x.abs() < self.half.x + offset
-            && (self.dim == Dim::Two || rel.y.abs() < self.half.y + offset)
+    fn inside_by(&self, rel: Vec2, offset: Vec2) -> bool {
+        rel.x.abs() < self.half.x + offset.x
+            && (self.dim == Dim::Two || rel.y.abs() < self.half.y + offset.y)
     }
 
     /// Whether a point lies inside the footprint.
@@ -103,9 +107,9 @@ impl Region {
     #[inline]
     pub fn blend(&self, rel: Vec2, id: u32) -> f32 {
         let o = self.threshold_offset(id);
-        let mut d = self.half.x + o - rel.x.abs();
+        let mut d = self.half.x + o.x - rel.x.abs();
         if self.dim == Dim::Three {
-            d = d.min(self.half.y + o - rel.y.abs());
+            d = d.min(self.half.y + o.y - rel.y.abs());
         }
         (d / self.dx + 0.5).clamp(0.0, 1.0)
     }

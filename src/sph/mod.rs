@@ -169,7 +169,12 @@ pub struct Fluid {
     pub pressure: Vec<f32>,
     pub near: Vec<f32>,
     pub accel: Vec<Vec3>,
+    /// Whether an SPH particle is close enough to the ground to have ghost
+    /// neighbours (1) or not (0); set by the density pass.
+    pub near_ground: Vec<u8>,
     pub grid: CellGrid,
+    /// Scratch of deterministic reductions.
+    pub partial_sums: Vec<(glam::DVec3, usize)>,
     perm: Vec<u32>,
     scratch_v: Vec<Vec3>,
     scratch_f: Vec<f32>,
@@ -192,6 +197,7 @@ impl Fluid {
         self.pressure.resize(n, 0.0);
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);
+        self.near_ground.resize(n, 1);
     }
 
     /// Rebuilds the neighbour grid and sorts the particles by cell.

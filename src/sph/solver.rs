@@ -53,13 +53,21 @@ fn density(sim: &mut Sim) {
     let p = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
+    let terrain = &sim.terrain;
+    let anchor = sim.anchor;
+    let two_d = sim.two_d();
+    // Ghosts lie at least half a spacing below the surface: a particle whose
+    // distance from the surface (height above it times n_z, exact for a
+    // plane) exceeds the support radius plus one spacing of margin for
+    // curvature has none within reach, and skips the ghost scan.
+    let ghost_reach = k.h + p.dx;
     let f = &mut sim.fluid;
     let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
     let g = &sim.ghosts;
-    (&mut f.density, &mut f.near)
+    (&mut f.density, &mut f.near, &mut f.near_ground)
         .into_par_iter()
         .enumerate()
-        .for_each(|(i, (rho, near))| {
+        .for_each(|(i, (rho, near, close))| {
             if set[i] != Set::Sph {
                 *near = 0.0;
                 return;
@@ -74,12 +82,18 @@ fn density(sim: &mut Sim) {
             });
             d *= p.mass;
             dn *= p.mass;
-            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
-                d += g.mass[j] * k.poly6(r2);
-                if near_on && r2 < nk.h2 {
-                    dn += g.mass[j] * nk.spiky(r2.sqrt());
-                }
-            });
+            let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
+            let nz = ghost::surface_normal(terrain, wx, wy, two_d).z;
+            let gap = (xi.z as f64 - terrain.height(wx, wy)) * nz;
+            *close = u8::from(gap < ghost_reach as f64);
+            if *close == 1 {
+                g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
+                    d += g.mass[j] * k.poly6(r2);
+                    if near_on && r2 < nk.h2 {
+                        dn += g.mass[j] * nk.spiky(r2.sqrt());
+                    }
+                });
+            }
             *rho = d;
             *near = dn;
         });
@@ -106,18 +120,20 @@ fn pressure(sim: &mut Sim) {
 
 /// The global wind force: a uniform acceleration that relaxes the mean
 /// horizontal SPH velocity towards the global wind.
-fn wind_drive(sim: &Sim) -> Vec3 {
+fn wind_drive(sim: &mut Sim) -> Vec3 {
     if sim.params.drive_rate == 0.0 {
         return Vec3::ZERO;
     }
+    let mut parts = std::mem::take(&mut sim.fluid.partial_sums);
     let f = &sim.fluid;
-    let (sum, n) = chunked_sum(f.len(), |i| {
+    let (sum, n) = chunked_sum(f.len(), &mut parts, |i| {
         if f.set[i] == Set::Sph {
             (f.vel[i].as_dvec3(), 1usize)
         } else {
             (DVec3::ZERO, 0)
         }
     });
+    sim.fluid.partial_sums = parts;
     if n == 0 {
         return Vec3::ZERO;
     }
@@ -146,6 +162,7 @@ fn forces(sim: &mut Sim, drive: Vec3) {
         &f.grid,
     );
     let id = &f.id;
+    let close = &f.near_ground;
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
         if set[i] != Set::Sph {
@@ -172,17 +189,19 @@ fn forces(sim: &mut Sim, drive: Vec3) {
         });
         ap *= p.mass;
         av *= p.mass;
-        g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
-            let r = r2.sqrt();
-            let (mj, rj) = (g.mass[j], g.density[j]);
-            ap += pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
-            if near_on && r < nk.h {
-                ap += nk.spiky_grad(rij, r) * (mj * ni);
-            }
-            if visc_on {
-                av += (g.vel[j] - vi) * (mj * k.visc_laplacian(r) / rj);
-            }
-        });
+        if close[i] == 1 {
+            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+                let r = r2.sqrt();
+                let (mj, rj) = (g.mass[j], g.density[j]);
+                ap += pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
+                if near_on && r < nk.h {
+                    ap += nk.spiky_grad(rij, r) * (mj * ni);
+                }
+                if visc_on {
+                    av += (g.vel[j] - vi) * (mj * k.visc_laplacian(r) / rj);
+                }
+            });
+        }
         let a = -ap + av * (p.nu * p.rho0 / ri) + body;
         *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, id[i]);
     });
@@ -315,21 +334,24 @@ fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
 }
 
 /// Sum of `f(i)` over 0..n in fixed chunks, added in order: the same result
-/// for any number of threads.
-pub(crate) fn chunked_sum(n: usize, f: impl Fn(usize) -> (DVec3, usize) + Sync) -> (DVec3, usize) {
-    let parts: Vec<(DVec3, usize)> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut acc = (DVec3::ZERO, 0usize);
-            for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                let (v, k) = f(i);
-                acc.0 += v;
-                acc.1 += k;
-            }
-            acc
-        })
-        .collect();
+/// for any number of threads. `parts` is scratch (no allocation once grown).
+pub(crate) fn chunked_sum(
+    n: usize,
+    parts: &mut Vec<(DVec3, usize)>,
+    f: impl Fn(usize) -> (DVec3, usize) + Sync,
+) -> (DVec3, usize) {
+    parts.clear();
+    parts.resize(n.div_ceil(CHUNK), (DVec3::ZERO, 0));
+    parts.par_iter_mut().enumerate().for_each(|(c, out)| {
+        let mut acc = (DVec3::ZERO, 0usize);
+        for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+            let (v, k) = f(i);
+            acc.0 += v;
+            acc.1 += k;
+        }
+        *out = acc;
+    });
     parts
-        .into_iter()
+        .iter()
         .fold((DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1))
 }

@@ -1,0 +1,131 @@
+//! The public Rust API: configuration errors name the field and value,
+//! calls before terrain say so, bad arguments are refused, the substep
+//! budget is reported with the state valid, and samples report their source.
+
+mod common;
+
+use common::*;
+use glam::{DVec3, Vec3};
+use windsph::{Config, Dim, Domain, ErrorKind, Source};
+
+#[test]
+fn invalid_configuration_names_field_and_value() {
+    let cases: Vec<(Box<dyn Fn(&mut Config)>, &str)> = vec![
+        (
+            Box::new(|c| c.particle_spacing_m = f64::NAN),
+            "particle_spacing_m is NaN",
+        ),
+        (
+            Box::new(|c| c.particle_spacing_m = -3.0),
+            "particle_spacing_m is -3",
+        ),
+        (
+            Box::new(|c| c.half_extent_x_m = 0.0),
+            "half_extent_x_m is 0",
+        ),
+        (Box::new(|c| c.height_m = f64::INFINITY), "height_m is inf"),
+        (Box::new(|c| c.max_substeps = 0), "max_substeps is 0"),
+        (
+            Box::new(|c| c.smoothing_ratio = 9.0),
+            "smoothing_ratio is 9",
+        ),
+        (Box::new(|c| c.cfl = 2.0), "cfl is 2"),
+        (
+            Box::new(|c| c.flags = windsph::Flags(1 << 20)),
+            "unknown bits",
+        ),
+        (Box::new(|c| c.particle_spacing_m = 0.05), "particles"),
+    ];
+    for (change, expect) in cases {
+        let mut cfg = Config::default();
+        change(&mut cfg);
+        let e = Domain::new(cfg).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(
+            e.message.contains(expect),
+            "{:?} does not name {expect:?}",
+            e.message
+        );
+    }
+    assert!(Dim::from_count(4)
+        .unwrap_err()
+        .message
+        .contains("dimensions is 4"));
+}
+
+#[test]
+fn calls_before_terrain_and_bad_arguments() {
+    let mut d = Domain::new(Config::default()).unwrap();
+    assert_eq!(d.step(0.1).unwrap_err().kind, ErrorKind::NoTerrain);
+    assert_eq!(
+        d.sample(DVec3::ZERO).unwrap_err().kind,
+        ErrorKind::NoTerrain
+    );
+    assert_eq!(
+        d.set_center(0.0, 0.0).unwrap_err().kind,
+        ErrorKind::NoTerrain
+    );
+    let mut d = still(Dim::Three, 5);
+    for dt in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e9] {
+        let e = d.step(dt).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(e.message.contains("dt_s is"), "{}", e.message);
+    }
+    let e = d
+        .set_global_wind(Vec3::new(f32::NAN, 0.0, 0.0))
+        .unwrap_err();
+    assert!(e.message.contains("wind[0] is NaN"), "{}", e.message);
+    let e = d.sample(DVec3::new(0.0, f64::INFINITY, 0.0)).unwrap_err();
+    assert!(e.message.contains("position[1] is inf"), "{}", e.message);
+    let e = d.set_center(f64::NAN, 0.0).unwrap_err();
+    assert!(e.message.contains("x is NaN"), "{}", e.message);
+    // Nothing was changed by the refused calls.
+    assert_eq!(d.stats().substeps_total, 0);
+}
+
+#[test]
+fn budget_is_reported_with_the_state_valid() {
+    let mut cfg = Config::default();
+    cfg.particle_spacing_m = 20.0;
+    cfg.half_extent_x_m = 60.0;
+    cfg.half_extent_y_m = 60.0;
+    cfg.height_m = 60.0;
+    cfg.max_substeps = 10;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(flat()).unwrap();
+    d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
+    let e = d.step(1.0).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Budget);
+    let s = d.stats();
+    assert_eq!(s.substeps_last, 10);
+    assert!(
+        s.sim_time_s > 0.0 && s.sim_time_s < 1.0,
+        "advanced {} s",
+        s.sim_time_s
+    );
+    assert!(e.message.contains("max_substeps = 10"), "{}", e.message);
+    // The state is valid: it steps on.
+    d.step(0.01).unwrap();
+}
+
+#[test]
+fn samples_report_their_source() {
+    let mut d = still(Dim::Three, 10);
+    d.set_global_wind(Vec3::new(5.0, 0.0, 0.0)).unwrap();
+    d.step(0.1).unwrap();
+    let c = d.center().unwrap();
+    let at = |x: f64, y: f64, z: f64| d.sample(DVec3::new(c.x + x, c.y + y, z)).unwrap();
+    let s = at(0.0, 0.0, 100.0);
+    assert_eq!(s.source, Source::Sph);
+    assert!(
+        (s.wind - Vec3::new(5.0, 0.0, 0.0)).length() < 0.1,
+        "{:?}",
+        s.wind
+    );
+    assert!((s.density - 1.225).abs() < 0.01);
+    assert_eq!(at(0.0, 0.0, -1.0).source, Source::BelowGround);
+    assert_eq!(at(0.0, 0.0, -1.0).wind, Vec3::ZERO);
+    assert_eq!(at(0.0, 0.0, 500.0).source, Source::Global);
+    assert_eq!(at(5000.0, 0.0, 50.0).source, Source::Global);
+    assert_eq!(at(125.0, 0.0, 50.0).source, Source::Inflow);
+}
