@@ -63,6 +63,9 @@ pub(crate) struct Sim {
     pub wind: Vec3,
     pub wall: crate::config::Wall,
     pub layout: crate::config::GhostLayout,
+    /// Distance the ring's lattice has travelled relative to the region, m
+    /// (with the wind, less the region's own moves): sets the thresholds' phase.
+    pub travel: DVec2,
 }
 
 impl Sim {
@@ -133,6 +136,10 @@ impl Sim {
     /// Moves the centre; particles change set and wrap as when the flow moves
     /// them, keeping their height above ground.
     pub fn move_center(&mut self, center: DVec2) {
+        // The thresholds keep their place relative to the lattice, which the
+        // region now moves over.
+        let moved = center - self.center;
+        self.travel -= if self.two_d() { DVec2::new(moved.x, 0.0) } else { moved };
         self.center = center;
         if self.two_d() {
             // The slice is the vertical plane through the centre: y = anchor.y.
@@ -161,6 +168,7 @@ impl Sim {
         let region = self.region;
         let wind = self.wind;
         let (terrain, anchor, params) = (&self.terrain, self.anchor, self.params);
+        let phase = region.phase(self.travel);
         let top = region.column_top();
         let ground = |p: Vec2| terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
         let frozen_rho = |agl: f32| frozen_density(&params, agl, top);
@@ -179,7 +187,7 @@ impl Sim {
                 let xy = Vec2::new(pos.x, pos.y);
                 let rel = xy - c;
                 let shift = region.wrap_shift(rel);
-                let inside = region.inside_for(rel, id);
+                let inside = region.inside_at(rel, phase);
                 let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
                     let p = Vec2::new(pos.x, pos.y);
                     pos.z = ground(p) + agl;
@@ -193,7 +201,7 @@ impl Sim {
                     }
                     pos.x += shift.x;
                     pos.y += shift.y;
-                    let now_inside = region.inside_for(Vec2::new(pos.x, pos.y) - c, id);
+                    let now_inside = region.inside_at(Vec2::new(pos.x, pos.y) - c, phase);
                     if *set == Set::Ring && now_inside {
                         *set = Set::Sph;
                     }
@@ -287,6 +295,7 @@ impl Domain {
             wind: self.wind,
             wall: self.cfg.wall,
             layout: self.cfg.ghost_layout,
+            travel: DVec2::ZERO,
         };
         self.pool.install(|| sim.fill());
         self.sim = Some(sim);

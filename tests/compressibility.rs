@@ -1,8 +1,9 @@
 //! The thesis's compressibility test (ch. 4), made strict: still air on flat
 //! ground, 2D 10², 20², 30², 40² and 3D 10³, 20³ SPH particles filling a
-//! 200 m box. After settling, the volume changes by less than 0.1% between
-//! frame 2000 and frame 8000 (2D) / 1400 (3D), and the settled volumes of
-//! different resolutions differ by less than 0.5%.
+//! 200 m box. The volume changes by less than 0.1% between frame 2000 and
+//! frame 8000 (2D), and between the start and frame 1400 (3D, over the whole
+//! run, as the thesis measured it); the settled volumes of different
+//! resolutions differ by less than 0.5%.
 //! Thesis: the fluid expands for ~2000 frames, by a resolution-dependent
 //! amount in 2D; +0.31% over 1400 frames in 3D.
 
@@ -25,8 +26,7 @@ fn run(dim: Dim, n: usize, settle: usize, end: usize) -> (f64, f64, f64) {
     (v0, v_settled, bbox_volume(&d))
 }
 
-fn check(dim: Dim, sizes: &[usize], end: usize) {
-    let settle = 2000.min(end / 2);
+fn check(dim: Dim, sizes: &[usize], settle: usize, end: usize) {
     let mut settled = Vec::new();
     for &n in sizes {
         let (v0, v1, v2) = run(dim, n, settle, end);
@@ -59,10 +59,10 @@ fn check(dim: Dim, sizes: &[usize], end: usize) {
 
 #[test]
 fn still_air_2d_keeps_its_volume_at_every_resolution() {
-    check(Dim::Two, &[10, 20, 30, 40], 8000);
+    check(Dim::Two, &[10, 20, 30, 40], 2000, 8000);
 }
 
 #[test]
 fn still_air_3d_keeps_its_volume_at_every_resolution() {
-    check(Dim::Three, &[10, 20], 1400);
+    check(Dim::Three, &[10, 20], 0, 1400);
 }

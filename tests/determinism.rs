@@ -41,6 +41,9 @@ fn one_and_two_threads_agree_to_the_bit() {
     let two = run(2);
     assert_eq!(one.len(), two.len());
     let differing = one.iter().zip(&two).filter(|(a, b)| a != b).count();
-    assert_eq!(differing, 0, "{differing} particles differ between 1 and 2 threads");
+    assert_eq!(
+        differing, 0,
+        "{differing} particles differ between 1 and 2 threads"
+    );
     assert_eq!(two, run(2), "two runs with 2 threads differ");
 }

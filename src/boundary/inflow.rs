@@ -4,12 +4,14 @@
 //! are frozen: rest (or hydrostatic) density, the global wind's velocity, and a
 //! stored height above ground that they keep as they move.
 //!
-//! Each particle crosses the threshold at its own offset from it, a fraction
-//! of a spacing in [−Δ/2, Δ/2) derived from its id (see
-//! [`Region::threshold_offset`]): a plane of the lattice
-//! then enters over the time it takes to move one spacing instead of all in
-//! one substep, and the SPH set's count stays steady. The ring is wide enough
-//! (h + Δ/2) that every SPH particle still has a full kernel of ring
+//! The thresholds travel with the ring's lattice and step back by one
+//! spacing each time the lattice has moved one spacing (the *phase*, in
+//! [−Δ/2, Δ/2) per axis, see [`Region::phase`]). A lattice plane then enters
+//! on the upstream side at the same instant as the plane one region-width
+//! downstream leaves: entries and exits pair up, and the SPH set's count
+//! stays steady instead of jumping by a plane whenever the two drift apart.
+//! The region thus sits within Δ/2 of its nominal place; the ring is wide
+//! enough (h + Δ/2) that every SPH particle still has a full kernel of ring
 //! particles outside it.
 //!
 //! The region plus the ring is the *footprint*, a rectangle whose sides are a
@@ -73,21 +75,22 @@ impl Region {
         self.inside_by(rel, Vec2::ZERO)
     }
 
-    /// Offsets of particle `id`'s own thresholds across x and y, in
-    /// [−Δ/2, Δ/2): two low-discrepancy sequences over the ids (fractions of
-    /// id/φ and id/ρ, φ the golden ratio and ρ the plastic number), so that
-    /// the particles of any lattice plane spread evenly over the band and
-    /// the two axes are independent.
-    #[inline]
-    pub fn threshold_offset(&self, id: u32) -> Vec2 {
-        let f = |a: f64| ((id as f64 * a).fract() as f32 - 0.5) * self.dx;
-        Vec2::new(f(0.618_033_988_749_894_9), f(0.754_877_666_246_692_7))
+    /// The thresholds' shift after the ring has travelled `travel` (m, per
+    /// axis): travel modulo one spacing, in [−Δ/2, Δ/2).
+    pub fn phase(&self, travel: glam::DVec2) -> Vec2 {
+        let dx = self.dx as f64;
+        let f = |t: f64| ((t + 0.5 * dx).rem_euclid(dx) - 0.5 * dx) as f32;
+        match self.dim {
+            Dim::Three => Vec2::new(f(travel.x), f(travel.y)),
+            Dim::Two => Vec2::new(f(travel.x), 0.0),
+        }
     }
 
-    /// Whether particle `id` at `rel` is past its own threshold, inside.
+    /// Whether a point lies inside the SPH region whose thresholds are
+    /// shifted by `phase`.
     #[inline]
-    pub fn inside_for(&self, rel: Vec2, id: u32) -> bool {
-        self.inside_by(rel, self.threshold_offset(id))
+    pub fn inside_at(&self, rel: Vec2, phase: Vec2) -> bool {
+        self.inside_by(rel - phase, Vec2::ZERO)
     }
 
     #[inline]
@@ -102,14 +105,15 @@ impl Region {
         rel.x.abs() < self.foot.x && (self.dim == Dim::Two || rel.y.abs() < self.foot.y)
     }
 
-    /// Fraction of particle `id` (a cube of one spacing) that lies past its
-    /// threshold: the weight of the SPH forces as it enters (thesis 3.3).
+    /// Fraction of a particle (a cube of one spacing) that lies inside the
+    /// region shifted by `phase`: the weight of the SPH forces as it enters
+    /// (thesis 3.3).
     #[inline]
-    pub fn blend(&self, rel: Vec2, id: u32) -> f32 {
-        let o = self.threshold_offset(id);
-        let mut d = self.half.x + o.x - rel.x.abs();
+    pub fn blend(&self, rel: Vec2, phase: Vec2) -> f32 {
+        let q = rel - phase;
+        let mut d = self.half.x - q.x.abs();
         if self.dim == Dim::Three {
-            d = d.min(self.half.y + o.y - rel.y.abs());
+            d = d.min(self.half.y - q.y.abs());
         }
         (d / self.dx + 0.5).clamp(0.0, 1.0)
     }
@@ -136,7 +140,7 @@ impl Region {
     }
 
     /// The initial lattice, relative to the centre: (position xy, height above
-    /// ground, set) of every fluid, ring and lid particle, the n-th with id n.
+    /// ground, set) of every fluid, ring and lid particle, at phase zero.
     pub fn lattice(&self) -> Vec<(Vec2, f32, Set)> {
         let [cx, cy] = self.columns;
         let mut out = Vec::with_capacity(cx * cy * (self.layers + self.lid_layers));
@@ -149,11 +153,7 @@ impl Region {
                 };
                 let xy = Vec2::new(x, y);
                 for k in 0..self.layers {
-                    let set = if self.inside_for(xy, out.len() as u32) {
-                        Set::Sph
-                    } else {
-                        Set::Ring
-                    };
+                    let set = if self.inside(xy) { Set::Sph } else { Set::Ring };
                     out.push((xy, (k as f32 + 0.5) * self.dx, set));
                 }
                 for k in 0..self.lid_layers {

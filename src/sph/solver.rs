@@ -161,7 +161,7 @@ fn forces(sim: &mut Sim, drive: Vec3) {
         &f.near,
         &f.grid,
     );
-    let id = &f.id;
+    let phase = region.phase(sim.travel);
     let close = &f.near_ground;
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
@@ -193,7 +193,8 @@ fn forces(sim: &mut Sim, drive: Vec3) {
             g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
                 let r = r2.sqrt();
                 let (mj, rj) = (g.mass[j], g.density[j]);
-                ap += pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
+                ap +=
+                    pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
                 if near_on && r < nk.h {
                     ap += nk.spiky_grad(rij, r) * (mj * ni);
                 }
@@ -203,7 +204,7 @@ fn forces(sim: &mut Sim, drive: Vec3) {
             });
         }
         let a = -ap + av * (p.nu * p.rho0 / ri) + body;
-        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, id[i]);
+        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, phase);
     });
 }
 
@@ -315,6 +316,7 @@ fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
     let wind = sim.wind;
     let two_d = sim.two_d();
     let step = Vec2::new(wind.x, wind.y) * dt;
+    sim.travel += step.as_dvec2();
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
     (&mut f.pos, &mut f.vel)
