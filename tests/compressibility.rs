@@ -66,3 +66,32 @@ fn still_air_2d_keeps_its_volume_at_every_resolution() {
 fn still_air_3d_keeps_its_volume_at_every_resolution() {
     check(Dim::Three, &[10, 20], 0, 1400);
 }
+
+/// From a disturbed start (every SPH particle moved by up to 10% of a
+/// spacing at random) the fluid settles: after 2000 substeps the fastest
+/// particle moves slower than 5 cm/s — 0.3% of the 15 m/s wind of the
+/// reference scenes, so the residue is negligible against any flow — and
+/// every density is within 0.1% of rest, ten times tighter than the ±1%
+/// a Mach-0.1 flow is allowed.
+#[test]
+fn a_disturbed_column_settles() {
+    for (dim, n) in [(Dim::Two, 20), (Dim::Three, 10)] {
+        let mut d = still(dim, n);
+        let dx = d.config().particle_spacing_m;
+        d.perturb(0.1 * dx, 11).unwrap();
+        d.substep(1.0).unwrap();
+        let start = d.stats();
+        for _ in 0..2000 {
+            d.substep(1.0).unwrap();
+        }
+        let s = d.stats();
+        println!(
+            "{dim:?} {n}: density {:.5}..{:.5} → {:.5}..{:.5}, max speed {:.4} → {:.4} m/s",
+            start.density_min, start.density_max, s.density_min, s.density_max, start.max_speed_mps, s.max_speed_mps
+        );
+        assert!(start.density_max - start.density_min > 1e-3, "the start is disturbed");
+        assert!(s.max_speed_mps < 0.05, "{dim:?}: still moving at {} m/s", s.max_speed_mps);
+        let rho0 = d.config().rest_density_kgm3;
+        assert!((s.density_min - rho0).abs() < 1e-3 * rho0 && (s.density_max - rho0).abs() < 1e-3 * rho0);
+    }
+}
