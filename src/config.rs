@@ -169,7 +169,7 @@ impl Config {
     /// Checks every field; the error names the field and its value.
     pub fn validate(&self) -> Result<()> {
         let dx = positive("particle_spacing_m", self.particle_spacing_m)?;
-        if dx < 0.01 || dx > 10_000.0 {
+        if !(0.01..=10_000.0).contains(&dx) {
             return Err(Error::invalid(format!(
                 "particle_spacing_m is {dx}; it must be within [0.01, 10000] m"
             )));

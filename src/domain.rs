@@ -36,8 +36,7 @@ pub struct Stats {
     pub sim_time_s: f64,
     pub substeps_last: u32,
     pub substeps_total: u64,
-    /// Over SPH particles, kg/m³ (kg/m² in 2D is still reported per m³: the
-    /// slice has unit thickness in the number density sense).
+    /// Over SPH particles, kg/m³, as computed in the last substep.
     pub density_min: f64,
     pub density_mean: f64,
     pub density_max: f64,
@@ -139,7 +138,11 @@ impl Sim {
         // The thresholds keep their place relative to the lattice, which the
         // region now moves over.
         let moved = center - self.center;
-        self.travel -= if self.two_d() { DVec2::new(moved.x, 0.0) } else { moved };
+        self.travel -= if self.two_d() {
+            DVec2::new(moved.x, 0.0)
+        } else {
+            moved
+        };
         self.center = center;
         if self.two_d() {
             // The slice is the vertical plane through the centre: y = anchor.y.
@@ -180,10 +183,9 @@ impl Sim {
             &mut f.set,
             &mut f.agl,
             &mut f.density,
-            &f.id,
         )
             .into_par_iter()
-            .for_each(|(pos, vel, set, agl, rho, &id)| {
+            .for_each(|(pos, vel, set, agl, rho)| {
                 let xy = Vec2::new(pos.x, pos.y);
                 let rel = xy - c;
                 let shift = region.wrap_shift(rel);

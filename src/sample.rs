@@ -3,7 +3,6 @@
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
-use crate::sph::Set;
 use glam::{DVec3, Vec2, Vec3};
 
 /// Where a sample's value came from.
@@ -102,9 +101,4 @@ impl Domain {
             ..global
         })
     }
-}
-
-/// Whether a set is frozen (moves with the global wind).
-pub fn is_frozen(set: Set) -> bool {
-    set != Set::Sph
 }

@@ -87,11 +87,26 @@ fn a_disturbed_column_settles() {
         let s = d.stats();
         println!(
             "{dim:?} {n}: density {:.5}..{:.5} → {:.5}..{:.5}, max speed {:.4} → {:.4} m/s",
-            start.density_min, start.density_max, s.density_min, s.density_max, start.max_speed_mps, s.max_speed_mps
+            start.density_min,
+            start.density_max,
+            s.density_min,
+            s.density_max,
+            start.max_speed_mps,
+            s.max_speed_mps
         );
-        assert!(start.density_max - start.density_min > 1e-3, "the start is disturbed");
-        assert!(s.max_speed_mps < 0.05, "{dim:?}: still moving at {} m/s", s.max_speed_mps);
+        assert!(
+            start.density_max - start.density_min > 1e-3,
+            "the start is disturbed"
+        );
+        assert!(
+            s.max_speed_mps < 0.05,
+            "{dim:?}: still moving at {} m/s",
+            s.max_speed_mps
+        );
         let rho0 = d.config().rest_density_kgm3;
-        assert!((s.density_min - rho0).abs() < 1e-3 * rho0 && (s.density_max - rho0).abs() < 1e-3 * rho0);
+        assert!(
+            (s.density_min - rho0).abs() < 1e-3 * rho0
+                && (s.density_max - rho0).abs() < 1e-3 * rho0
+        );
     }
 }
