@@ -129,3 +129,29 @@ fn samples_report_their_source() {
     assert_eq!(at(5000.0, 0.0, 50.0).source, Source::Global);
     assert_eq!(at(125.0, 0.0, 50.0).source, Source::Inflow);
 }
+
+/// `step(dt)` advances by exactly dt, from a 240 Hz frame to a whole second,
+/// in as many substeps as stability needs.
+#[test]
+fn step_advances_by_any_dt() {
+    let mut d = still(Dim::Three, 5);
+    d.set_global_wind(Vec3::new(12.0, 3.0, 0.0)).unwrap();
+    let mut t = 0.0;
+    for dt in [1.0 / 240.0, 1.0 / 30.0, 0.25, 1.0] {
+        d.step(dt).unwrap();
+        t += dt;
+        let s = d.stats();
+        assert!(
+            (s.sim_time_s - t).abs() < 1e-9,
+            "after dt = {dt}: t = {}, expected {t}",
+            s.sim_time_s
+        );
+        let p = d.params().unwrap();
+        let stable = p.cfl as f64 * p.dx as f64 / (p.c as f64 + 12.4);
+        assert!(
+            s.substeps_last as f64 >= (dt / stable).floor(),
+            "dt = {dt} took {} substeps",
+            s.substeps_last
+        );
+    }
+}

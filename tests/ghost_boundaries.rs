@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use glam::{DVec2, Vec3};
 use std::collections::HashMap;
-use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set};
+use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set, Wall};
 
 /// Every probe point of the footprint (spacing Δ/2) has ghosts in its column
 /// whose top layer is within one spacing below the surface and whose bottom
@@ -186,4 +186,49 @@ fn free_slip_along_a_45_degree_slope_keeps_its_speed() {
         100.0 * vertical
     );
     assert!(normal < 0.05, "normal layout loses {:.2}%", 100.0 * normal);
+}
+
+/// Mean along-wind speed of the SPH particles in the lowest layer (below one
+/// spacing), in the downstream half of a 2D region after 40 s of 10 m/s wind
+/// over flat ground (no wind drive): those particles have been next to the
+/// wall for 20–40 s.
+fn near_wall_speed(wall: Wall) -> f64 {
+    let mut cfg = Config::default();
+    cfg.dim = Dim::Two;
+    cfg.particle_spacing_m = 10.0;
+    cfg.half_extent_x_m = 200.0;
+    cfg.height_m = 100.0;
+    cfg.max_wind_mps = 10.0;
+    cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
+    cfg.wall = wall;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap(flat()).unwrap();
+    d.set_center(0.0, 0.0).unwrap();
+    d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
+    d.step(40.0).unwrap();
+    let p = d.particles().unwrap();
+    let (mut sum, mut n) = (0.0, 0);
+    for i in 0..p.pos.len() {
+        let w = p.world(i);
+        if p.set[i] == Set::Sph && w.z < 10.0 && w.x > 0.0 {
+            sum += p.vel[i].x as f64;
+            n += 1;
+        }
+    }
+    assert!(n > 10);
+    sum / n as f64
+}
+
+/// Free slip keeps the wind at the wall; no slip slows it. Stokes' first
+/// problem predicts u/U = erf(z / 2√(νt)) ≈ 0.18 at z = 5 m after 20 s with
+/// this viscosity (ν = α·c·Δ/8 = 25 m²/s): the test asks for less than half
+/// the wind speed, leaving room for the discrete wall, and more than 95% with
+/// free slip.
+#[test]
+fn free_and_no_slip_walls() {
+    let free = near_wall_speed(Wall::FreeSlip);
+    let no = near_wall_speed(Wall::NoSlip);
+    println!("lowest layer after 20–40 s next to the wall: free slip {free:.2} m/s, no slip {no:.2} m/s (wind 10)");
+    assert!(free > 9.5, "free slip slowed the wind to {free}");
+    assert!(no < 5.0, "no slip left {no} m/s at the wall");
 }
