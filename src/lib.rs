@@ -12,7 +12,8 @@
 //! - [`terrain`]: the height field, its sampling and swept collision.
 //! - [`boundary`]: ghost particles under the terrain; inflow ring and lid.
 //! - [`domain`]: a [`Domain`] ties terrain, particle sets and wind together.
-//! - [`sample`]: the wind at a point.
+//! - [`sample`]: the wind at a point; force and moment on probes.
+//! - [`ffi`]: the C ABI only (handles, status codes, last error, panic guard).
 //!
 //! Frames and units: SI, local ENU (x east, y north, z up), metres, seconds,
 //! m/s, kg/m³. Wind vectors point where the air goes.
@@ -37,6 +38,7 @@ pub mod boundary;
 pub mod config;
 pub mod domain;
 pub mod error;
+pub mod ffi;
 pub mod sample;
 pub mod sph;
 pub mod terrain;
@@ -45,6 +47,6 @@ pub use config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};
 pub use glam;
-pub use sample::{Sample, Source};
+pub use sample::{Force, Probe, Sample, Source};
 pub use sph::Set;
 pub use terrain::HeightField;

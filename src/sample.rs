@@ -102,3 +102,77 @@ impl Domain {
         })
     }
 }
+
+/// A point of the airframe that feels the wind.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Probe {
+    /// World ENU position, m.
+    pub position: DVec3,
+    /// Reference area this probe stands for, m².
+    pub area_m2: f32,
+    pub drag_coefficient: f32,
+}
+
+/// Aerodynamic force of the wind on a set of probes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force {
+    /// Σ ½·ρ·Cd·A·|w − v|·(w − v), N.
+    pub force: Vec3,
+    /// Σ (position − reference) × force, N·m.
+    pub moment: Vec3,
+    /// Area-weighted mean wind at the probes, m/s.
+    pub mean_wind: Vec3,
+}
+
+impl Domain {
+    /// Force and moment of the air on `probes` moving with the aircraft at
+    /// `velocity` (m/s ENU), about `reference` (world, m). Quadratic drag on
+    /// the air velocity relative to each probe.
+    pub fn force(&self, probes: &[Probe], velocity: Vec3, reference: DVec3) -> Result<Force> {
+        for (name, v) in [
+            ("velocity[0]", velocity.x),
+            ("velocity[1]", velocity.y),
+            ("velocity[2]", velocity.z),
+        ] {
+            finite(name, v as f64)?;
+        }
+        finite("reference[0]", reference.x)?;
+        finite("reference[1]", reference.y)?;
+        finite("reference[2]", reference.z)?;
+        let mut out = Force::default();
+        let mut area = 0.0f64;
+        let mut wind_sum = glam::DVec3::ZERO;
+        for (i, p) in probes.iter().enumerate() {
+            if !(p.area_m2.is_finite() && p.area_m2 >= 0.0) {
+                return Err(crate::error::Error::invalid(format!(
+                    "probes[{i}].area_m2 is {}",
+                    p.area_m2
+                )));
+            }
+            if !(p.drag_coefficient.is_finite() && p.drag_coefficient >= 0.0) {
+                return Err(crate::error::Error::invalid(format!(
+                    "probes[{i}].drag_coefficient is {}",
+                    p.drag_coefficient
+                )));
+            }
+            let s = self.sample(p.position).map_err(|e| {
+                crate::error::Error::new(e.kind, format!("probes[{i}]: {}", e.message))
+            })?;
+            let rel = (s.wind - velocity).as_dvec3();
+            let f = rel
+                * (0.5
+                    * s.density as f64
+                    * p.drag_coefficient as f64
+                    * p.area_m2 as f64
+                    * rel.length());
+            out.force += f.as_vec3();
+            out.moment += (p.position - reference).cross(f).as_vec3();
+            wind_sum += s.wind.as_dvec3() * p.area_m2 as f64;
+            area += p.area_m2 as f64;
+        }
+        if area > 0.0 {
+            out.mean_wind = (wind_sum / area).as_vec3();
+        }
+        Ok(out)
+    }
+}

@@ -15,6 +15,8 @@
 use crate::error::{finite, positive, Error, Result};
 use glam::DVec3;
 
+/// Most grid points a height field may have (1 GiB of f32).
+pub const MAX_GRID_POINTS: usize = 1 << 28;
 /// Heights beyond this magnitude are refused (m).
 pub const MAX_ABS_HEIGHT_M: f32 = 10_000.0;
 
@@ -51,6 +53,11 @@ impl HeightField {
         let count = cols
             .checked_mul(rows)
             .ok_or_else(|| Error::invalid(format!("cols * rows ({cols} * {rows}) overflows")))?;
+        if count > MAX_GRID_POINTS {
+            return Err(Error::invalid(format!(
+                "cols * rows is {count}; at most {MAX_GRID_POINTS} grid points"
+            )));
+        }
         if heights.len() != count {
             return Err(Error::invalid(format!(
                 "heights has {} values; cols * rows is {count}",

@@ -6,4 +6,4 @@ mod collide;
 mod heightfield;
 
 pub use collide::Hit;
-pub use heightfield::{HeightField, MAX_ABS_HEIGHT_M};
+pub use heightfield::{HeightField, MAX_ABS_HEIGHT_M, MAX_GRID_POINTS};

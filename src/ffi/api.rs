@@ -1,0 +1,516 @@
+//! The entry points. Each one: catches panics, checks pointers, converts and
+//! validates, calls the Rust API, and writes out-parameters only on success.
+
+use super::error;
+use super::types::*;
+use crate::config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
+use crate::domain::{Domain, Stats};
+use crate::error::Error;
+use crate::sample::{Probe, Sample, Source};
+use crate::terrain::HeightField;
+use glam::{DVec3, Vec3};
+use std::ffi::c_char;
+
+/// Most probes or sample points one call accepts.
+const MAX_BATCH: usize = 1 << 24;
+
+/// "MAJOR.MINOR.PATCH", matching the WSPH_VERSION_* macros.
+#[no_mangle]
+pub extern "C" fn wsph_version() -> *const c_char {
+    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr() as *const c_char
+}
+
+/// The name of a status ("WSPH_ERR_IO"); any value, never NULL.
+#[no_mangle]
+pub extern "C" fn wsph_status_name(status: WsphStatus) -> *const c_char {
+    let name: &'static str = match status {
+        WSPH_OK => "WSPH_OK\0",
+        WSPH_ERR_NULL_POINTER => "WSPH_ERR_NULL_POINTER\0",
+        WSPH_ERR_INVALID_ARGUMENT => "WSPH_ERR_INVALID_ARGUMENT\0",
+        WSPH_ERR_STRUCT_SIZE => "WSPH_ERR_STRUCT_SIZE\0",
+        WSPH_ERR_NO_TERRAIN => "WSPH_ERR_NO_TERRAIN\0",
+        WSPH_ERR_IO => "WSPH_ERR_IO\0",
+        WSPH_ERR_FORMAT => "WSPH_ERR_FORMAT\0",
+        WSPH_ERR_BUDGET => "WSPH_ERR_BUDGET\0",
+        WSPH_ERR_UNSTABLE => "WSPH_ERR_UNSTABLE\0",
+        WSPH_ERR_OUT_OF_MEMORY => "WSPH_ERR_OUT_OF_MEMORY\0",
+        WSPH_ERR_INTERNAL => "WSPH_ERR_INTERNAL\0",
+        _ => "WSPH_ERR_UNKNOWN\0",
+    };
+    name.as_ptr() as *const c_char
+}
+
+/// Copies the message of the calling thread's last failed call into `buf`
+/// (snprintf semantics): returns the message's full length, and writes at
+/// most `len` bytes, NUL-terminated, when `len` > 0.
+///
+/// # Safety
+/// `buf` must be NULL or point to `len` writable bytes.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_last_error_message(buf: *mut c_char, len: usize) -> usize {
+    std::panic::catch_unwind(|| error::copy_last(buf, len)).unwrap_or(0)
+}
+
+fn default_config() -> WsphConfig {
+    let c = Config::default();
+    WsphConfig {
+        struct_size: std::mem::size_of::<WsphConfig>() as u32,
+        dimensions: c.dim.count(),
+        particle_spacing_m: c.particle_spacing_m,
+        half_extent_x_m: c.half_extent_x_m,
+        half_extent_y_m: c.half_extent_y_m,
+        height_m: c.height_m,
+        wall: WSPH_WALL_FREE_SLIP,
+        flags: c.flags.0,
+        threads: c.threads,
+        max_substeps: c.max_substeps,
+        smoothing_ratio: c.smoothing_ratio,
+        max_wind_mps: c.max_wind_mps,
+        viscosity_alpha: c.viscosity_alpha,
+        rest_density_kgm3: c.rest_density_kgm3,
+        cfl: c.cfl,
+        near_stiffness: c.near_stiffness,
+        wind_relaxation_s: c.wind_relaxation_s,
+        ghost_layout: WSPH_GHOSTS_NORMAL,
+        pressure_kernel: WSPH_PRESSURE_POLY6,
+    }
+}
+
+/// Fills `out` with the defaults (the balanced settings). NULL is ignored.
+///
+/// # Safety
+/// `out` must be NULL or point to a writable `WsphConfig`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_config_default(out: *mut WsphConfig) {
+    if out.is_null() {
+        return;
+    }
+    if let Ok(c) = std::panic::catch_unwind(default_config) {
+        // SAFETY: checked non-NULL; the caller provides a WsphConfig.
+        unsafe { out.write(c) };
+    }
+}
+
+fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
+    let invalid = |m: String| (WSPH_ERR_INVALID_ARGUMENT, m);
+    let dim = Dim::from_count(c.dimensions).map_err(|e| invalid(format!("cfg: {}", e.message)))?;
+    let wall = match c.wall {
+        WSPH_WALL_FREE_SLIP => Wall::FreeSlip,
+        WSPH_WALL_NO_SLIP => Wall::NoSlip,
+        w => {
+            return Err(invalid(format!(
+                "cfg: wall is {w}; it must be WSPH_WALL_FREE_SLIP (0) or WSPH_WALL_NO_SLIP (1)"
+            )))
+        }
+    };
+    let ghost_layout = match c.ghost_layout {
+        WSPH_GHOSTS_NORMAL => GhostLayout::Normal,
+        WSPH_GHOSTS_VERTICAL => GhostLayout::Vertical,
+        g => {
+            return Err(invalid(format!(
+                "cfg: ghost_layout is {g}; it must be 0 or 1"
+            )))
+        }
+    };
+    let pressure_kernel = match c.pressure_kernel {
+        WSPH_PRESSURE_POLY6 => PressureKernel::Poly6,
+        WSPH_PRESSURE_SPIKY => PressureKernel::Spiky,
+        k => {
+            return Err(invalid(format!(
+                "cfg: pressure_kernel is {k}; it must be 0 or 1"
+            )))
+        }
+    };
+    Ok(Config {
+        dim,
+        particle_spacing_m: c.particle_spacing_m,
+        half_extent_x_m: c.half_extent_x_m,
+        half_extent_y_m: c.half_extent_y_m,
+        height_m: c.height_m,
+        wall,
+        flags: Flags(c.flags),
+        threads: c.threads,
+        max_substeps: c.max_substeps,
+        smoothing_ratio: c.smoothing_ratio,
+        max_wind_mps: c.max_wind_mps,
+        viscosity_alpha: c.viscosity_alpha,
+        rest_density_kgm3: c.rest_density_kgm3,
+        cfl: c.cfl,
+        near_stiffness: c.near_stiffness,
+        wind_relaxation_s: c.wind_relaxation_s,
+        ghost_layout,
+        pressure_kernel,
+    })
+}
+
+/// Creates a domain from `cfg` and writes it to `*out`.
+///
+/// # Safety
+/// `cfg` must point to a readable `WsphConfig` whose `struct_size` says how
+/// many bytes are readable; `out` must point to a writable pointer.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_create(
+    cfg: *const WsphConfig,
+    out: *mut *mut WsphDomain,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(cfg, out);
+        // SAFETY: non-NULL; the first field is readable in every version.
+        let size = unsafe { (cfg as *const u32).read_unaligned() };
+        if size as usize != std::mem::size_of::<WsphConfig>() {
+            return error::set(
+                WSPH_ERR_STRUCT_SIZE,
+                format!(
+                    "cfg->struct_size is {size}; this library knows {} (call wsph_config_default first)",
+                    std::mem::size_of::<WsphConfig>()
+                ),
+            );
+        }
+        // SAFETY: struct_size says the whole struct is there.
+        let c = unsafe { cfg.read_unaligned() };
+        let config = match to_config(&c) {
+            Ok(c) => c,
+            Err((status, message)) => return error::set(status, message),
+        };
+        let domain = try_ffi!(Domain::new(config).map_err(|e| rename(e, "", "cfg: ")));
+        let handle = Box::into_raw(Box::new(WsphDomain { inner: domain }));
+        // SAFETY: checked non-NULL.
+        unsafe { out.write(handle) };
+        WSPH_OK
+    })
+}
+
+/// Rewrites an error's message for the C names: prefixes it (`from` empty)
+/// or replaces the Rust argument name `from` with the C one.
+fn rename(mut e: Error, from: &str, to: &str) -> Error {
+    if from.is_empty() {
+        e.message = format!("{to}{}", e.message);
+    } else {
+        e.message = e.message.replace(from, to);
+    }
+    e
+}
+
+/// Frees a domain and everything it holds. NULL is ignored.
+///
+/// # Safety
+/// `d` must be NULL or a pointer from `wsph_domain_create` not yet destroyed.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_destroy(d: *mut WsphDomain) {
+    if d.is_null() {
+        return;
+    }
+    let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // SAFETY: the pointer came from Box::into_raw in wsph_domain_create.
+        drop(unsafe { Box::from_raw(d) });
+    }));
+}
+
+/// Loads a heightmap: `heights[row * cols + col]`, col along +x from
+/// `origin_x_m`, row along +y from `origin_y_m` (row 0 is the southern edge),
+/// metres. Centres the region on the heightmap's centre; resets the time.
+///
+/// # Safety
+/// `d` must be a live domain; `heights` must point to `cols * rows` floats.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_load_heightmap(
+    d: *mut WsphDomain,
+    heights: *const f32,
+    cols: u32,
+    rows: u32,
+    cell_size_x_m: f64,
+    cell_size_y_m: f64,
+    origin_x_m: f64,
+    origin_y_m: f64,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, heights);
+        if cols == 0 || rows == 0 {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!("cols is {cols} and rows is {rows}; both must be at least 1"),
+            );
+        }
+        let Some(count) = (cols as usize).checked_mul(rows as usize) else {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!("cols * rows ({cols} * {rows}) overflows"),
+            );
+        };
+        if count > crate::terrain::MAX_GRID_POINTS {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!(
+                    "cols * rows is {count}; at most {} grid points",
+                    crate::terrain::MAX_GRID_POINTS
+                ),
+            );
+        }
+        // SAFETY: the caller provides cols * rows floats at `heights`.
+        let values = unsafe { std::slice::from_raw_parts(heights, count) }.to_vec();
+        let terrain = try_ffi!(HeightField::new(
+            values,
+            cols as usize,
+            rows as usize,
+            cell_size_x_m,
+            cell_size_y_m,
+            origin_x_m,
+            origin_y_m
+        ));
+        // SAFETY: checked non-NULL; a live domain.
+        let d = unsafe { &mut *d };
+        try_ffi!(d.inner.load_heightmap(terrain));
+        WSPH_OK
+    })
+}
+
+/// Terrain height at world (x, y), m (bilinear; the edge holds outside).
+///
+/// # Safety
+/// `d` must be a live domain; `out_z` must point to a writable double.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_terrain_height(
+    d: *const WsphDomain,
+    x: f64,
+    y: f64,
+    out_z: *mut f64,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, out_z);
+        // SAFETY: checked non-NULL; a live domain.
+        let z = try_ffi!(unsafe { &*d }.inner.terrain_height(x, y));
+        // SAFETY: checked non-NULL.
+        unsafe { out_z.write(z) };
+        WSPH_OK
+    })
+}
+
+/// Sets the global wind, m/s ENU, pointing where the air goes.
+///
+/// # Safety
+/// `d` must be a live domain; `wind_mps` must point to 3 floats.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_set_global_wind(
+    d: *mut WsphDomain,
+    wind_mps: *const f32,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, wind_mps);
+        // SAFETY: the caller provides 3 floats.
+        let w = unsafe { std::slice::from_raw_parts(wind_mps, 3) };
+        // SAFETY: checked non-NULL; a live domain.
+        try_ffi!(unsafe { &mut *d }
+            .inner
+            .set_global_wind(Vec3::new(w[0], w[1], w[2]))
+            .map_err(|e| rename(e, "wind[", "wind_mps[")));
+        WSPH_OK
+    })
+}
+
+/// Moves the simulated region so that it is centred on world (x, y), m.
+///
+/// # Safety
+/// `d` must be a live domain.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_set_center(d: *mut WsphDomain, x: f64, y: f64) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d);
+        // SAFETY: checked non-NULL; a live domain.
+        try_ffi!(unsafe { &mut *d }.inner.set_center(x, y));
+        WSPH_OK
+    })
+}
+
+/// Advances `dt_s` seconds, substepping as stability needs.
+///
+/// # Safety
+/// `d` must be a live domain.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_step(d: *mut WsphDomain, dt_s: f64) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d);
+        // SAFETY: checked non-NULL; a live domain.
+        try_ffi!(unsafe { &mut *d }.inner.step(dt_s));
+        WSPH_OK
+    })
+}
+
+fn to_c(s: &Sample) -> WsphSample {
+    WsphSample {
+        wind_mps: s.wind.to_array(),
+        density_kgm3: s.density,
+        turbulence_mps: s.turbulence,
+        gradient: s.gradient,
+        source: match s.source {
+            Source::Sph => WSPH_SOURCE_SPH,
+            Source::Inflow => WSPH_SOURCE_INFLOW,
+            Source::Global => WSPH_SOURCE_GLOBAL,
+            Source::BelowGround => WSPH_SOURCE_BELOW_GROUND,
+        },
+    }
+}
+
+/// The air at world `position` (x, y, z), m.
+///
+/// # Safety
+/// `d` must be a live domain; `position` must point to 3 doubles; `out` to a
+/// writable `WsphSample`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_sample_wind(
+    d: *const WsphDomain,
+    position: *const f64,
+    out: *mut WsphSample,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, position, out);
+        // SAFETY: the caller provides 3 doubles.
+        let p = unsafe { std::slice::from_raw_parts(position, 3) };
+        // SAFETY: checked non-NULL; a live domain.
+        let s = try_ffi!(unsafe { &*d }.inner.sample(DVec3::new(p[0], p[1], p[2])));
+        // SAFETY: checked non-NULL.
+        unsafe { out.write(to_c(&s)) };
+        WSPH_OK
+    })
+}
+
+/// The air at `count` points (`positions`: x, y, z per point); `out` gets
+/// `count` samples. Nothing is written unless every point is valid.
+///
+/// # Safety
+/// `positions` must point to 3·count doubles and `out` to `count` writable
+/// samples; `d` must be a live domain.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_sample_wind_batch(
+    d: *const WsphDomain,
+    positions: *const f64,
+    count: usize,
+    out: *mut WsphSample,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, positions, out);
+        if count > MAX_BATCH {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!("count is {count}; at most {MAX_BATCH}"),
+            );
+        }
+        // SAFETY: the caller provides 3·count doubles (count ≤ MAX_BATCH, no overflow).
+        let p = unsafe { std::slice::from_raw_parts(positions, 3 * count) };
+        // SAFETY: checked non-NULL; a live domain.
+        let d = unsafe { &*d };
+        let mut samples = Vec::with_capacity(count);
+        for i in 0..count {
+            let s = d
+                .inner
+                .sample(DVec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]));
+            samples.push(try_ffi!(s.map_err(|e| rename(
+                e,
+                "position[",
+                &format!("positions[{i}][")
+            ))));
+        }
+        // SAFETY: the caller provides `count` writable samples.
+        let o = unsafe { std::slice::from_raw_parts_mut(out, count) };
+        for (o, s) in o.iter_mut().zip(&samples) {
+            *o = to_c(s);
+        }
+        WSPH_OK
+    })
+}
+
+/// Force and moment of the air on `count` probes of an aircraft moving at
+/// `aircraft_velocity_mps`, about `reference_point`.
+///
+/// # Safety
+/// `probes` must point to `count` probes; `aircraft_velocity_mps` to 3
+/// floats; `reference_point` to 3 doubles; `out` to a writable `WsphForce`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_sample_force(
+    d: *const WsphDomain,
+    probes: *const WsphProbe,
+    count: usize,
+    aircraft_velocity_mps: *const f32,
+    reference_point: *const f64,
+    out: *mut WsphForce,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, probes, aircraft_velocity_mps, reference_point, out);
+        if count > MAX_BATCH {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!("count is {count}; at most {MAX_BATCH}"),
+            );
+        }
+        // SAFETY: the caller provides `count` probes, 3 floats and 3 doubles.
+        let (probes, v, r) = unsafe {
+            (
+                std::slice::from_raw_parts(probes, count),
+                std::slice::from_raw_parts(aircraft_velocity_mps, 3),
+                std::slice::from_raw_parts(reference_point, 3),
+            )
+        };
+        let probes: Vec<Probe> = probes
+            .iter()
+            .map(|p| Probe {
+                position: DVec3::from_array(p.position),
+                area_m2: p.area_m2,
+                drag_coefficient: p.drag_coefficient,
+            })
+            .collect();
+        // SAFETY: checked non-NULL; a live domain.
+        let f = try_ffi!(unsafe { &*d }
+            .inner
+            .force(
+                &probes,
+                Vec3::new(v[0], v[1], v[2]),
+                DVec3::new(r[0], r[1], r[2])
+            )
+            .map_err(|e| rename(
+                rename(e, "velocity[", "aircraft_velocity_mps["),
+                "reference[",
+                "reference_point["
+            )));
+        // SAFETY: checked non-NULL.
+        unsafe {
+            out.write(WsphForce {
+                force_n: f.force.to_array(),
+                moment_nm: f.moment.to_array(),
+                mean_wind_mps: f.mean_wind.to_array(),
+            })
+        };
+        WSPH_OK
+    })
+}
+
+/// Counters and extremes of the domain.
+///
+/// # Safety
+/// `d` must be a live domain; `out` must point to a writable `WsphStats`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_stats(
+    d: *const WsphDomain,
+    out: *mut WsphStats,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, out);
+        // SAFETY: checked non-NULL; a live domain.
+        let s: Stats = unsafe { &*d }.inner.stats();
+        // SAFETY: checked non-NULL.
+        unsafe {
+            out.write(WsphStats {
+                sph_particles: s.sph_particles,
+                inflow_particles: s.inflow_particles + s.lid_particles,
+                ghost_particles: s.ghost_particles,
+                total_mass_kg: s.total_mass_kg,
+                sim_time_s: s.sim_time_s,
+                substeps_last: s.substeps_last,
+                substeps_total: s.substeps_total,
+                density_min: s.density_min,
+                density_mean: s.density_mean,
+                density_max: s.density_max,
+                max_speed_mps: s.max_speed_mps,
+            })
+        };
+        WSPH_OK
+    })
+}
