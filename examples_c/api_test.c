@@ -1,0 +1,167 @@
+/* Every implemented function on its normal path and on its error paths,
+ * checking the status and that the message names the argument. Built with
+ * -Wall -Wextra -Werror -pedantic, run under ASan+UBSan and valgrind. */
+#include "windsph.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int failures = 0;
+
+static void check(int ok, const char *what, int line) {
+  if (!ok) {
+    char msg[512];
+    wsph_last_error_message(msg, sizeof msg);
+    fprintf(stderr, "api_test.c:%d: FAILED %s (last error: %s)\n", line, what, msg);
+    failures++;
+  }
+}
+#define CHECK(cond) check((cond), #cond, __LINE__)
+
+/* The call returned `want` and the last message contains `words`. */
+static void expect(WsphStatus got, WsphStatus want, const char *words, int line) {
+  char msg[512];
+  wsph_last_error_message(msg, sizeof msg);
+  if (got != want || strstr(msg, words) == NULL) {
+    fprintf(stderr, "api_test.c:%d: got %s, want %s; message \"%s\" should contain \"%s\"\n", line,
+            wsph_status_name(got), wsph_status_name(want), msg, words);
+    failures++;
+  }
+}
+#define EXPECT(call, want, words) expect((call), (want), (words), __LINE__)
+
+static WsphDomain *small_domain(void) {
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  wsph_config_default(&cfg);
+  cfg.half_extent_x_m = 60.0;
+  cfg.half_extent_y_m = 60.0;
+  cfg.height_m = 100.0;
+  CHECK(wsph_domain_create(&cfg, &d) == WSPH_OK);
+  return d;
+}
+
+int main(void) {
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  WsphDomain *sentinel = (WsphDomain *)&cfg;
+  float heights[4] = {100.0f, 100.0f, 100.0f, 100.0f};
+  float bad_heights[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const float wind[3] = {6.0f, -8.0f, 0.0f};
+  float bad_wind[3] = {1.0f, 0.0f, 0.0f};
+  const double pos[3] = {30.0, -20.0, 150.0};
+  double z = -1.0;
+  char small[4];
+  size_t n;
+  WsphSample s;
+  WsphStats st;
+  WsphForce f;
+  WsphProbe probe;
+  const float still[3] = {0.0f, 0.0f, 0.0f};
+  const double ref[3] = {30.0, -20.0, 140.0};
+  double pts[9] = {30.0, -20.0, 150.0, 30.0, -20.0, 50.0, 30.0, -20.0, 1000.0};
+  WsphSample batch[3];
+
+  /* Names and version. */
+  CHECK(strcmp(wsph_status_name(WSPH_ERR_IO), "WSPH_ERR_IO") == 0);
+  CHECK(strcmp(wsph_status_name(9999), "WSPH_ERR_UNKNOWN") == 0);
+  CHECK(strlen(wsph_version()) >= 5);
+
+  /* Create: NULLs, struct_size, enum-like fields, NaN. */
+  wsph_config_default(&cfg);
+  CHECK(cfg.struct_size == sizeof(WsphConfig));
+  CHECK(cfg.dimensions == 3);
+  wsph_config_default(NULL);
+  d = sentinel;
+  EXPECT(wsph_domain_create(NULL, &d), WSPH_ERR_NULL_POINTER, "cfg is NULL");
+  EXPECT(wsph_domain_create(&cfg, NULL), WSPH_ERR_NULL_POINTER, "out is NULL");
+  cfg.struct_size = 12;
+  EXPECT(wsph_domain_create(&cfg, &d), WSPH_ERR_STRUCT_SIZE, "struct_size is 12");
+  wsph_config_default(&cfg);
+  cfg.wall = 77;
+  EXPECT(wsph_domain_create(&cfg, &d), WSPH_ERR_INVALID_ARGUMENT, "wall is 77");
+  wsph_config_default(&cfg);
+  cfg.particle_spacing_m = nan("");
+  EXPECT(wsph_domain_create(&cfg, &d), WSPH_ERR_INVALID_ARGUMENT, "particle_spacing_m is NaN");
+  CHECK(d == sentinel); /* out written only on success */
+
+  /* last_error_message: snprintf semantics. */
+  n = wsph_last_error_message(NULL, 0);
+  CHECK(n == strlen("cfg: particle_spacing_m is NaN; it must be finite"));
+  memset(small, 'x', sizeof small);
+  CHECK(wsph_last_error_message(small, 0) == n && small[0] == 'x');
+  CHECK(wsph_last_error_message(small, sizeof small) == n && strcmp(small, "cfg") == 0);
+
+  d = small_domain();
+  /* Before any terrain. */
+  EXPECT(wsph_domain_step(d, 0.1), WSPH_ERR_NO_TERRAIN, "heightmap");
+  EXPECT(wsph_domain_sample_wind(d, pos, &s), WSPH_ERR_NO_TERRAIN, "heightmap");
+  EXPECT(wsph_domain_terrain_height(d, 0.0, 0.0, &z), WSPH_ERR_NO_TERRAIN, "heightmap");
+  CHECK(z == -1.0);
+
+  /* Heightmap arguments: NULL, zero, overflow, NaN and inf. */
+  EXPECT(wsph_domain_load_heightmap(NULL, heights, 2, 2, 1, 1, 0, 0), WSPH_ERR_NULL_POINTER, "d is NULL");
+  EXPECT(wsph_domain_load_heightmap(d, NULL, 2, 2, 1, 1, 0, 0), WSPH_ERR_NULL_POINTER, "heights is NULL");
+  EXPECT(wsph_domain_load_heightmap(d, heights, 0, 2, 1, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT, "cols is 0");
+  EXPECT(wsph_domain_load_heightmap(d, heights, UINT32_MAX, UINT32_MAX, 1, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT,
+         "cols * rows");
+  EXPECT(wsph_domain_load_heightmap(d, heights, 65536, 65537, 1, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT, "cols * rows");
+  bad_heights[2] = nanf("");
+  EXPECT(wsph_domain_load_heightmap(d, bad_heights, 2, 2, 1, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT, "heights[2] is NaN");
+  bad_heights[2] = (float)INFINITY;
+  EXPECT(wsph_domain_load_heightmap(d, bad_heights, 2, 2, 1, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT, "heights[2] is inf");
+  EXPECT(wsph_domain_load_heightmap(d, heights, 2, 2, -1.0, 1, 0, 0), WSPH_ERR_INVALID_ARGUMENT, "cell_size_x_m is -1");
+
+  /* Normal path. */
+  CHECK(wsph_domain_load_heightmap(d, heights, 2, 2, 2000.0, 2000.0, -1000.0, -1000.0) == WSPH_OK);
+  CHECK(wsph_domain_terrain_height(d, 5.0, 5.0, &z) == WSPH_OK && z == 100.0);
+  CHECK(wsph_domain_set_global_wind(d, wind) == WSPH_OK);
+  CHECK(wsph_domain_set_center(d, 30.0, -20.0) == WSPH_OK);
+  CHECK(wsph_domain_step(d, 1.0 / 30.0) == WSPH_OK);
+  CHECK(wsph_domain_sample_wind(d, pos, &s) == WSPH_OK);
+  CHECK(s.source == WSPH_SOURCE_SPH);
+  CHECK(fabsf(s.wind_mps[0] - 6.0f) < 0.2f && fabsf(s.wind_mps[1] + 8.0f) < 0.2f);
+  CHECK(wsph_domain_sample_wind_batch(d, pts, 3, batch) == WSPH_OK);
+  CHECK(batch[0].source == WSPH_SOURCE_SPH && batch[1].source == WSPH_SOURCE_BELOW_GROUND &&
+        batch[2].source == WSPH_SOURCE_GLOBAL);
+  probe.position[0] = 30.0;
+  probe.position[1] = -20.0;
+  probe.position[2] = 150.0;
+  probe.area_m2 = 2.0f;
+  probe.drag_coefficient = 1.0f;
+  CHECK(wsph_domain_sample_force(d, &probe, 1, still, ref, &f) == WSPH_OK);
+  CHECK(f.force_n[0] > 0.0f && f.force_n[1] < 0.0f);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK);
+  CHECK(st.sph_particles > 0 && st.ghost_particles > 0 && fabs(st.sim_time_s - 1.0 / 30.0) < 1e-12);
+
+  /* Bad values after terrain. */
+  EXPECT(wsph_domain_step(d, nan("")), WSPH_ERR_INVALID_ARGUMENT, "dt_s is NaN");
+  EXPECT(wsph_domain_step(d, -1.0), WSPH_ERR_INVALID_ARGUMENT, "dt_s is -1");
+  EXPECT(wsph_domain_step(NULL, 0.1), WSPH_ERR_NULL_POINTER, "d is NULL");
+  bad_wind[1] = (float)INFINITY;
+  EXPECT(wsph_domain_set_global_wind(d, bad_wind), WSPH_ERR_INVALID_ARGUMENT, "wind_mps[1] is inf");
+  EXPECT(wsph_domain_set_global_wind(d, NULL), WSPH_ERR_NULL_POINTER, "wind_mps is NULL");
+  EXPECT(wsph_domain_set_center(d, nan(""), 0.0), WSPH_ERR_INVALID_ARGUMENT, "x is NaN");
+  EXPECT(wsph_domain_sample_wind(d, pos, NULL), WSPH_ERR_NULL_POINTER, "out is NULL");
+  pts[4] = (double)INFINITY;
+  batch[0].source = 77;
+  EXPECT(wsph_domain_sample_wind_batch(d, pts, 3, batch), WSPH_ERR_INVALID_ARGUMENT, "positions[1][1] is inf");
+  CHECK(batch[0].source == 77);
+  EXPECT(wsph_domain_sample_wind_batch(d, pts, SIZE_MAX, batch), WSPH_ERR_INVALID_ARGUMENT, "count is");
+  probe.area_m2 = -1.0f;
+  EXPECT(wsph_domain_sample_force(d, &probe, 1, still, ref, &f), WSPH_ERR_INVALID_ARGUMENT, "probes[0].area_m2 is -1");
+  EXPECT(wsph_domain_stats(d, NULL), WSPH_ERR_NULL_POINTER, "out is NULL");
+
+  wsph_domain_destroy(d);
+  wsph_domain_destroy(NULL);
+
+  if (failures) {
+    fprintf(stderr, "%d failed\n", failures);
+    return 1;
+  }
+  printf("api_test: all checks passed\n");
+  return 0;
+}
