@@ -45,7 +45,7 @@ pub struct Stats {
 }
 
 /// The simulation state once terrain exists.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub(crate) struct Sim {
     pub terrain: HeightField,
     pub params: Params,

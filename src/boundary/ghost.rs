@@ -29,6 +29,7 @@ use crate::sph::{CellGrid, Fluid, Params};
 use crate::terrain::HeightField;
 use glam::{DVec2, Vec2, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Finest subdivision of one column.
 const MAX_SUBDIVISION: usize = 16;
@@ -38,7 +39,7 @@ const MAX_SUBDIVISION: usize = 16;
 /// two sub-columns per spacing the ripple is 0.04% / 0.014%.
 const MIN_SUBDIVISION: usize = 2;
 
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct Ghosts {
     pub pos: Vec<Vec3>,
     /// Interpolation point: the ghost mirrored across the surface.
@@ -51,6 +52,10 @@ pub struct Ghosts {
     pub density: Vec<f32>,
     pub pressure: Vec<f32>,
     pub vel: Vec<Vec3>,
+    /// Whether an SPH particle had the ghost within reach in this substep's
+    /// density pass (set there); only those are interpolated, and only
+    /// those are read by the force pass, which has the same neighbours.
+    pub used: Vec<AtomicBool>,
     pub grid: CellGrid,
     /// World column range and anchor the current layout was made for.
     laid_for: Option<(i64, i64, i64, i64, DVec2)>,
@@ -181,6 +186,8 @@ impl Ghosts {
         self.pressure.resize(n, 0.0);
         self.vel.clear();
         self.vel.resize(n, Vec3::ZERO);
+        self.used.clear();
+        self.used.resize_with(n, || AtomicBool::new(true));
         self.grid
             .build(&self.pos, params.kernels.h, two_d, &mut self.perm);
         let perm = &self.perm;
@@ -205,11 +212,15 @@ impl Ghosts {
         let mirror = &self.mirror;
         let gpos = &self.pos;
         let normal = &self.normal;
+        let used = &self.used;
         let p = *params;
         (&mut self.density, &mut self.pressure, &mut self.vel)
             .into_par_iter()
             .enumerate()
             .for_each(|(g, (rho_g, p_g, v_g))| {
+                if !used[g].load(Ordering::Relaxed) {
+                    return;
+                }
                 let xm = mirror[g];
                 let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
                 grid.for_each_neighbour(pos, xm, k.h2, |j, _, r2| {

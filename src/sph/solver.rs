@@ -10,6 +10,7 @@ use crate::domain::Sim;
 use crate::sph::{Kernels, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
+use std::sync::atomic::Ordering;
 
 /// What one substep did.
 #[derive(Clone, Copy, Debug)]
@@ -64,6 +65,9 @@ fn density(sim: &mut Sim) {
     let f = &mut sim.fluid;
     let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
     let g = &sim.ghosts;
+    g.used
+        .par_iter()
+        .for_each(|u| u.store(false, Ordering::Relaxed));
     (&mut f.density, &mut f.near, &mut f.near_ground)
         .into_par_iter()
         .enumerate()
@@ -88,6 +92,9 @@ fn density(sim: &mut Sim) {
             *close = u8::from(gap < ghost_reach as f64);
             if *close == 1 {
                 g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
+                    if !g.used[j].load(Ordering::Relaxed) {
+                        g.used[j].store(true, Ordering::Relaxed);
+                    }
                     d += g.mass[j] * k.poly6(r2);
                     if near_on && r2 < nk.h2 {
                         dn += g.mass[j] * nk.spiky(r2.sqrt());
