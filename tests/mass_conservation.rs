@@ -33,6 +33,14 @@ fn moving_count(s: &Stats) -> u64 {
     s.sph_particles + s.inflow_particles + s.lid_particles
 }
 
+fn sph_ids(d: &Domain) -> std::collections::HashSet<u32> {
+    let p = d.particles().unwrap();
+    (0..p.id.len())
+        .filter(|&i| p.set[i] == Set::Sph)
+        .map(|i| p.id[i])
+        .collect()
+}
+
 fn assert_ids_once(d: &Domain, n: usize) {
     let p = d.particles().unwrap();
     assert_eq!(p.id.len(), n);
@@ -64,6 +72,7 @@ fn wind_from_every_direction() {
             .unwrap();
         let s0 = d.stats();
         let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
+        let first = sph_ids(&d);
         let (mut lo, mut hi) = (sph0, sph0);
         for _ in 0..5000 {
             d.substep(1.0).unwrap();
@@ -88,9 +97,15 @@ fn wind_from_every_direction() {
             k * 45,
             100.0 * spread
         );
-        // The flow carried particles through the ring: ids left the region.
-        let p = d.particles().unwrap();
-        assert!(p.set.iter().any(|s| *s == Set::Ring));
+        // The flow carried particles out through the ring and others in:
+        // SPH particles of the start left the set.
+        let last = sph_ids(&d);
+        let stayed = first.intersection(&last).count();
+        assert!(
+            stayed < first.len(),
+            "wind toward {}°: no particle left the SPH set",
+            k * 45
+        );
     }
 }
 

@@ -91,36 +91,53 @@ pub unsafe extern "C" fn wsph_config_default(out: *mut WsphConfig) {
     }
 }
 
+/// An enum-like config field: `value` indexes `choices` (their C names, in
+/// the order of their values 0, 1, …); anything else is refused by name.
+fn pick<T: Copy>(
+    field: &str,
+    value: u32,
+    choices: &[(&str, T)],
+) -> Result<T, (WsphStatus, String)> {
+    choices.get(value as usize).map(|c| c.1).ok_or_else(|| {
+        let names: Vec<String> = choices
+            .iter()
+            .enumerate()
+            .map(|(i, c)| format!("{} ({i})", c.0))
+            .collect();
+        (
+            WSPH_ERR_INVALID_ARGUMENT,
+            format!("cfg: {field} is {value}; it must be {}", names.join(" or ")),
+        )
+    })
+}
+
 fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
     let invalid = |m: String| (WSPH_ERR_INVALID_ARGUMENT, m);
     let dim = Dim::from_count(c.dimensions).map_err(|e| invalid(format!("cfg: {}", e.message)))?;
-    let wall = match c.wall {
-        WSPH_WALL_FREE_SLIP => Wall::FreeSlip,
-        WSPH_WALL_NO_SLIP => Wall::NoSlip,
-        w => {
-            return Err(invalid(format!(
-                "cfg: wall is {w}; it must be WSPH_WALL_FREE_SLIP (0) or WSPH_WALL_NO_SLIP (1)"
-            )))
-        }
-    };
-    let ghost_layout = match c.ghost_layout {
-        WSPH_GHOSTS_NORMAL => GhostLayout::Normal,
-        WSPH_GHOSTS_VERTICAL => GhostLayout::Vertical,
-        g => {
-            return Err(invalid(format!(
-                "cfg: ghost_layout is {g}; it must be 0 or 1"
-            )))
-        }
-    };
-    let pressure_kernel = match c.pressure_kernel {
-        WSPH_PRESSURE_POLY6 => PressureKernel::Poly6,
-        WSPH_PRESSURE_SPIKY => PressureKernel::Spiky,
-        k => {
-            return Err(invalid(format!(
-                "cfg: pressure_kernel is {k}; it must be 0 or 1"
-            )))
-        }
-    };
+    let wall = pick(
+        "wall",
+        c.wall,
+        &[
+            ("WSPH_WALL_FREE_SLIP", Wall::FreeSlip),
+            ("WSPH_WALL_NO_SLIP", Wall::NoSlip),
+        ],
+    )?;
+    let ghost_layout = pick(
+        "ghost_layout",
+        c.ghost_layout,
+        &[
+            ("WSPH_GHOSTS_NORMAL", GhostLayout::Normal),
+            ("WSPH_GHOSTS_VERTICAL", GhostLayout::Vertical),
+        ],
+    )?;
+    let pressure_kernel = pick(
+        "pressure_kernel",
+        c.pressure_kernel,
+        &[
+            ("WSPH_PRESSURE_POLY6", PressureKernel::Poly6),
+            ("WSPH_PRESSURE_SPIKY", PressureKernel::Spiky),
+        ],
+    )?;
     Ok(Config {
         dim,
         particle_spacing_m: c.particle_spacing_m,
