@@ -1,9 +1,14 @@
-//! Terrain: the height field, its bilinear heights and normals, and swept
-//! collision against its triangulation. Loaders for real formats come with the
-//! terrain issue; the raw array of the C API is [`HeightField::new`].
+//! Terrain: the height field, its bilinear heights and normals, swept
+//! collision against its triangulation, elevation files (SRTM `.hgt`, ESRI
+//! ASCII grids) and the geodetic helpers that place them in the local frame.
+//! The raw array of the C API is [`HeightField::new`].
 
 mod collide;
+pub mod dem;
+pub mod geo;
 mod heightfield;
 
 pub use collide::Hit;
+pub use dem::{Dem, Placement};
+pub use geo::GeoOrigin;
 pub use heightfield::{HeightField, MAX_ABS_HEIGHT_M, MAX_GRID_POINTS};
