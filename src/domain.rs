@@ -12,7 +12,7 @@ use crate::boundary::{frozen_velocity, ghost, Ghosts, LayoutSpec, Region};
 use crate::config::{Config, Dim};
 use crate::error::{finite, Error, ErrorKind, Result};
 use crate::sph::{Fluid, Params, Set};
-use crate::terrain::HeightField;
+use crate::terrain::{Dem, GeoOrigin, HeightField, Placement};
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
 /// How far the centre may move from the anchor before particle coordinates
@@ -65,6 +65,8 @@ pub(crate) struct Sim {
     /// Distance the ring's lattice has travelled relative to the region, m
     /// (with the wind, less the region's own moves): sets the thresholds' phase.
     pub travel: DVec2,
+    /// The stable substep found by the last substep (before any), s.
+    pub next_dt: f64,
 }
 
 impl Sim {
@@ -117,6 +119,8 @@ impl Sim {
         let f = &mut self.fluid;
         f.density = rho;
         f.resize_work();
+        let p = self.params;
+        self.next_dt = p.cfl as f64 * p.dx as f64 / (p.c as f64 + self.wind.length() as f64);
         self.relay_ghosts();
         self.fluid.sort(self.params.kernels.h, self.region.dim);
     }
@@ -149,7 +153,8 @@ impl Sim {
             self.anchor.y = center.y;
         }
         let off = center - self.anchor;
-        if off.x.abs() > REBASE_DISTANCE_M || off.y.abs() > REBASE_DISTANCE_M {
+        let rebase = off.x.abs() > REBASE_DISTANCE_M || off.y.abs() > REBASE_DISTANCE_M;
+        if rebase {
             let dx = self.region.dx as f64;
             let shift = DVec2::new((off.x / dx).round() * dx, (off.y / dx).round() * dx);
             let s = shift.as_vec2();
@@ -159,13 +164,18 @@ impl Sim {
             }
             self.anchor += shift;
         }
-        self.exchange_sets();
+        let wrapped = self.exchange_sets();
         self.relay_ghosts();
-        self.fluid.sort(self.params.kernels.h, self.region.dim);
+        // A small move (an aircraft's frame) usually wraps nobody: the
+        // neighbour grid still holds, and the sort is skipped.
+        if wrapped || rebase {
+            self.fluid.sort(self.params.kernels.h, self.region.dim);
+        }
     }
 
     /// Set changes at the inflow threshold and wrap at the footprint's edge.
-    pub fn exchange_sets(&mut self) {
+    /// Returns whether any particle wrapped (moved to the opposite side).
+    pub fn exchange_sets(&mut self) -> bool {
         let c = self.center_local();
         let two_d = self.two_d();
         let region = self.region;
@@ -185,7 +195,7 @@ impl Sim {
             &mut f.density,
         )
             .into_par_iter()
-            .for_each(|(pos, vel, set, agl, rho)| {
+            .map(|(pos, vel, set, agl, rho)| {
                 let xy = Vec2::new(pos.x, pos.y);
                 let rel = xy - c;
                 let shift = region.wrap_shift(rel);
@@ -209,15 +219,21 @@ impl Sim {
                     }
                     freeze(pos, vel, *agl);
                     *rho = frozen_rho(*agl);
+                    return true;
                 } else if *set == Set::Sph && !inside {
                     *agl = (pos.z - ground(xy)).max(0.0);
                     *set = Set::Ring;
+                    let z = pos.z;
                     freeze(pos, vel, *agl);
                     *rho = frozen_rho(*agl);
+                    // Lifted out of the ground: its cell may have changed.
+                    return pos.z != z;
                 } else if *set == Set::Ring && inside {
                     *set = Set::Sph;
                 }
-            });
+                false
+            })
+            .reduce(|| false, |a, b| a || b)
     }
 }
 
@@ -239,6 +255,15 @@ pub struct Domain {
     sim: Option<Sim>,
     wind: Vec3,
     pool: rayon::ThreadPool,
+    /// Geodetic origin of the local frame: set explicitly, or the centre of
+    /// the last geographic grid loaded.
+    geo: Option<GeoOrigin>,
+    /// The last geographic grid loaded, kept to re-place it when the origin
+    /// is set afterwards.
+    geo_dem: Option<Dem>,
+    /// Time asked for by `step` that the fluid has not yet covered: less than
+    /// one stable substep, carried into the next call.
+    pending: f64,
     pub(crate) sim_time: f64,
     pub(crate) substeps_last: u32,
     pub(crate) substeps_total: u64,
@@ -267,6 +292,9 @@ impl Domain {
             sim: None,
             wind: Vec3::ZERO,
             pool,
+            geo: None,
+            geo_dem: None,
+            pending: 0.0,
             sim_time: 0.0,
             substeps_last: 0,
             substeps_total: 0,
@@ -280,6 +308,96 @@ impl Domain {
     /// Loads the terrain and fills the domain, centred on the terrain's centre,
     /// with air moving at the global wind. Resets the simulated time.
     pub fn load_heightmap(&mut self, terrain: HeightField) -> Result<()> {
+        self.geo_dem = None;
+        self.place(terrain);
+        Ok(())
+    }
+
+    /// Reads an elevation file (`.hgt` or `.asc`, see [`Dem::read`]) and loads
+    /// it as [`Domain::load_heightmap`] does. A geographic grid is projected
+    /// about the geodetic origin (the one set with
+    /// [`Domain::set_geo_origin`], else the grid's centre, which then becomes
+    /// the origin); a projected grid keeps its coordinates as the local frame.
+    /// On error the domain is left as it was.
+    pub fn load_heightmap_file(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
+        let dem = Dem::read(path.as_ref())?;
+        self.load_dem(dem)
+    }
+
+    /// Loads a parsed grid (see [`Domain::load_heightmap_file`]).
+    pub fn load_dem(&mut self, dem: Dem) -> Result<()> {
+        match dem.placement {
+            Placement::Projected { .. } => {
+                let hf = dem.to_height_field(None)?;
+                self.geo_dem = None;
+                self.place(hf);
+            }
+            Placement::Geographic { .. } => {
+                let origin = match self.geo {
+                    Some(o) => o,
+                    None => dem.center_origin()?,
+                };
+                let hf = self.pool.install(|| dem.to_height_field(Some(&origin)))?;
+                self.geo = Some(origin);
+                self.geo_dem = Some(dem);
+                self.place(hf);
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the geodetic origin of the local frame (WGS84 degrees). A
+    /// geographic grid already loaded is placed again about the new origin,
+    /// which re-fills the domain at its centre (as a fresh load does).
+    pub fn set_geo_origin(&mut self, lat_deg: f64, lon_deg: f64) -> Result<()> {
+        let origin = GeoOrigin::new(lat_deg, lon_deg)?;
+        if let Some(dem) = &self.geo_dem {
+            let hf = self.pool.install(|| dem.to_height_field(Some(&origin)))?;
+            self.place(hf);
+        }
+        self.geo = Some(origin);
+        Ok(())
+    }
+
+    /// The geodetic origin, if one is set or came with a geographic grid.
+    pub fn geo_origin(&self) -> Option<GeoOrigin> {
+        self.geo
+    }
+
+    /// Local ENU coordinates of a WGS84 latitude/longitude (degrees) and
+    /// altitude (m): x east and y north on the tangent plane of the origin,
+    /// z the altitude (see `terrain::geo` for the method).
+    pub fn geo_to_local(&self, lat_deg: f64, lon_deg: f64, alt_m: f64) -> Result<DVec3> {
+        crate::terrain::geo::check_lat_lon(lat_deg, lon_deg)?;
+        finite("alt_m", alt_m)?;
+        let origin = self.geo.ok_or_else(|| {
+            Error::invalid(
+                "no geodetic origin: set one with set_geo_origin or load a geographic grid",
+            )
+        })?;
+        let (x, y) = origin.to_local(lat_deg, lon_deg);
+        Ok(DVec3::new(x, y, alt_m))
+    }
+
+    /// WGS84 latitude and longitude (degrees) of a local point: the inverse
+    /// of [`Domain::geo_to_local`] (the altitude is the local z unchanged).
+    pub fn local_to_geo(&self, x: f64, y: f64) -> Result<(f64, f64)> {
+        finite("x", x)?;
+        finite("y", y)?;
+        if x.abs() > 1.0e7 || y.abs() > 1.0e7 {
+            return Err(Error::invalid(format!(
+                "({x}, {y}) is more than 1e7 m from the geodetic origin"
+            )));
+        }
+        let origin = self.geo.ok_or_else(|| {
+            Error::invalid(
+                "no geodetic origin: set one with set_geo_origin or load a geographic grid",
+            )
+        })?;
+        Ok(origin.to_geo(x, y))
+    }
+
+    fn place(&mut self, terrain: HeightField) {
         let region = Region::new(&self.cfg);
         let mut params = Params::new(&self.cfg);
         params.set_wind_speed(self.wind.truncate().length());
@@ -298,13 +416,14 @@ impl Domain {
             wall: self.cfg.wall,
             layout: self.cfg.ghost_layout,
             travel: DVec2::ZERO,
+            next_dt: 0.0,
         };
         self.pool.install(|| sim.fill());
         self.sim = Some(sim);
+        self.pending = 0.0;
         self.sim_time = 0.0;
         self.substeps_last = 0;
         self.substeps_total = 0;
-        Ok(())
     }
 
     pub fn terrain(&self) -> Option<&HeightField> {
@@ -392,12 +511,19 @@ impl Domain {
         self.sim.as_ref().map(|s| s.center)
     }
 
-    /// Advances `dt_s` seconds, in as many substeps as stability needs.
+    /// Advances the fluid by `dt_s` seconds in whole stable substeps.
+    ///
+    /// A frame shorter than a substep costs nothing: the time the fluid has
+    /// not covered (always less than one stable substep, about 1/60 s at the
+    /// default settings) carries into the next call, so over many frames the
+    /// fluid keeps pace with the caller's clock and each frame's cost is
+    /// bounded by `ceil(dt_s / substep)` substeps. `stats().sim_time_s` is the
+    /// fluid's time; samples come from that state.
     ///
     /// Errors: `Budget` when `max_substeps` substeps did not cover `dt_s` (the
-    /// state is valid; `stats().sim_time_s` tells how far it got); `Unstable`
-    /// when a non-finite value appeared (the domain was re-initialised from
-    /// the global wind).
+    /// state is valid; `stats().sim_time_s` tells how far it got, and the
+    /// rest of `dt_s` is dropped); `Unstable` when a non-finite value
+    /// appeared (the domain was re-initialised from the global wind).
     pub fn step(&mut self, dt_s: f64) -> Result<()> {
         finite("dt_s", dt_s)?;
         if dt_s <= 0.0 || dt_s > MAX_STEP_S {
@@ -406,26 +532,30 @@ impl Domain {
             )));
         }
         self.sim()?;
-        let mut remaining = dt_s;
+        self.pending += dt_s;
         let mut taken = 0u32;
-        while remaining > 0.0 {
+        while self.pending >= self.sim.as_ref().map_or(f64::MAX, |s| s.next_dt) {
             if taken == self.cfg.max_substeps {
                 self.substeps_last = taken;
+                let left = self.pending;
+                self.pending = 0.0;
                 return Err(Error::new(
                     ErrorKind::Budget,
                     format!(
-                        "step: dt_s = {dt_s} needs more than max_substeps = {} substeps; advanced {:.6} s",
+                        "step: dt_s = {dt_s} needs more than max_substeps = {} substeps; {left:.6} s were not simulated",
                         self.cfg.max_substeps,
-                        dt_s - remaining
                     ),
                 ));
             }
-            let used = self.advance(remaining)?;
-            remaining = if used >= remaining {
-                0.0
-            } else {
-                remaining - used
+            let used = match self.advance(self.pending) {
+                Ok(used) => used,
+                Err(e) => {
+                    self.pending = 0.0;
+                    self.substeps_last = taken + 1;
+                    return Err(e);
+                }
             };
+            self.pending = (self.pending - used).max(0.0);
             taken += 1;
         }
         self.substeps_last = taken;

@@ -130,28 +130,49 @@ fn samples_report_their_source() {
     assert_eq!(at(125.0, 0.0, 50.0).source, Source::Inflow);
 }
 
-/// `step(dt)` advances by exactly dt, from a 240 Hz frame to a whole second,
-/// in as many substeps as stability needs.
+/// `step(dt)` keeps the fluid within one stable substep behind the caller's
+/// clock, from a 240 Hz frame to a whole second, and a frame shorter than a
+/// substep takes none: at 240 Hz one second costs as many substeps as one
+/// `step(1.0)` does, not 240.
 #[test]
-fn step_advances_by_any_dt() {
+fn step_keeps_pace_in_whole_substeps() {
     let mut d = still(Dim::Three, 5);
     d.set_global_wind(Vec3::new(12.0, 3.0, 0.0)).unwrap();
+    let p = d.params().unwrap();
+    // The stable substep lies between the CFL bound with still air and the
+    // one with the fastest air the scene can hold (twice the wind).
+    let longest = p.cfl as f64 * p.dx as f64 / p.c as f64;
+    let shortest = p.cfl as f64 * p.dx as f64 / (p.c as f64 + 2.0 * 12.4);
     let mut t = 0.0;
     for dt in [1.0 / 240.0, 1.0 / 30.0, 0.25, 1.0] {
+        let before = d.stats().substeps_total;
         d.step(dt).unwrap();
         t += dt;
         let s = d.stats();
+        let lag = t - s.sim_time_s;
         assert!(
-            (s.sim_time_s - t).abs() < 1e-9,
-            "after dt = {dt}: t = {}, expected {t}",
+            (-1e-9..longest).contains(&lag),
+            "after dt = {dt}: fluid at {} s, clock at {t} s (lag {lag}, substep <= {longest})",
             s.sim_time_s
         );
-        let p = d.params().unwrap();
-        let stable = p.cfl as f64 * p.dx as f64 / (p.c as f64 + 12.4);
+        assert_eq!(s.substeps_last as u64, s.substeps_total - before);
         assert!(
-            s.substeps_last as f64 >= (dt / stable).floor(),
+            (s.substeps_last as f64) <= dt / shortest + 1.0,
             "dt = {dt} took {} substeps",
             s.substeps_last
         );
     }
+    let start = d.stats();
+    for _ in 0..240 {
+        d.step(1.0 / 240.0).unwrap();
+    }
+    let s = d.stats();
+    let taken = s.substeps_total - start.substeps_total;
+    assert!(
+        (taken as f64) <= 1.0 / shortest + 1.0 && (taken as f64) >= 1.0 / longest - 1.0,
+        "240 frames of 1/240 s took {taken} substeps; one second needs {:.0} to {:.0}",
+        1.0 / longest,
+        1.0 / shortest
+    );
+    assert!((s.sim_time_s - start.sim_time_s - 1.0).abs() < longest);
 }

@@ -357,6 +357,8 @@ fn normal_path() {
     let mut st = WsphStats::default();
     assert_eq!(unsafe { wsph_domain_stats(d, &mut st) }, WSPH_OK);
     assert!(st.sph_particles > 0 && st.inflow_particles > 0 && st.ghost_particles > 0);
-    assert!((st.sim_time_s - 1.0 / 30.0).abs() < 1e-12);
+    // The fluid keeps pace within one substep (at most 1/30 s here).
+    assert!(st.sim_time_s > 0.0 && st.sim_time_s <= 1.0 / 30.0 + 1e-12);
+    assert!(st.substeps_total >= 1);
     unsafe { wsph_domain_destroy(d) };
 }

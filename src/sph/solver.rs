@@ -38,7 +38,8 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     let drive = wind_drive(sim);
     forces(sim, drive);
     // 5. Time step: sound speed (CFL), acceleration and viscosity limits.
-    let dt = stable_dt(sim, max_dt);
+    let (dt, stable) = stable_dt(sim, max_dt);
+    sim.next_dt = stable;
     // 6. Integrate the SPH set (symplectic Euler), with swept terrain collision.
     let mut finite = integrate(sim, dt as f32);
     // 7. Frozen sets move with the global wind at their stored height above ground.
@@ -227,7 +228,8 @@ fn pressure_grad(k: &Kernels, spiky: bool, rij: Vec3, r: f32, r2: f32) -> Vec3 {
     }
 }
 
-fn stable_dt(sim: &Sim, max_dt: f64) -> f64 {
+/// The substep to take (at most `max_dt`) and the stable one.
+fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
     let p = sim.params;
     let f = &sim.fluid;
     let (vmax2, amax2) = f
@@ -256,12 +258,7 @@ fn stable_dt(sim: &Sim, max_dt: f64) -> f64 {
     if !dt.is_finite() || dt <= 0.0 {
         dt = p.cfl as f64 * dx / p.c as f64;
     }
-    if dt >= max_dt {
-        return max_dt;
-    }
-    // Equal substeps that end exactly at max_dt.
-    let n = (max_dt / dt).ceil();
-    max_dt / n
+    (dt.min(max_dt), dt)
 }
 
 /// Symplectic Euler for the SPH set, then swept collision with the terrain.
