@@ -107,6 +107,9 @@ typedef struct WsphConfig {
   uint32_t pressure_kernel;
 } WsphConfig;
 
+// A named set of accuracy settings, for `wsph_config_preset`.
+typedef uint32_t WsphPreset;
+
 // The air at one point.
 typedef struct WsphSample {
   // Air velocity, m/s ENU.
@@ -190,6 +193,15 @@ typedef struct WsphStats {
 // A bug: a caught panic.
 #define WSPH_ERR_INTERNAL 10
 
+// Coarser and cheaper: 30 m spacing.
+#define WSPH_PRESET_FAST 0
+
+// The defaults of `wsph_config_default`: 20 m spacing.
+#define WSPH_PRESET_BALANCED 1
+
+// Finer and dearer: 10 m spacing.
+#define WSPH_PRESET_ACCURATE 2
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -213,6 +225,14 @@ size_t wsph_last_error_message(char *buf, size_t len);
 // # Safety
 // `out` must be NULL or point to a writable `WsphConfig`.
 void wsph_config_default(struct WsphConfig *out);
+
+// Fills `*cfg` with a preset: `WSPH_PRESET_FAST`, `WSPH_PRESET_BALANCED`
+// (what `wsph_config_default` gives) or `WSPH_PRESET_ACCURATE`. Every field
+// is written, `struct_size` included; on error nothing is.
+//
+// # Safety
+// `cfg` must point to a writable `WsphConfig`.
+WsphStatus wsph_config_preset(struct WsphConfig *cfg, WsphPreset p);
 
 // Creates a domain from `cfg` and writes it to `*out`.
 //
@@ -241,6 +261,52 @@ WsphStatus wsph_domain_load_heightmap(struct WsphDomain *d,
                                       double cell_size_y_m,
                                       double origin_x_m,
                                       double origin_y_m);
+
+// Loads an elevation file: an SRTM tile (`.hgt`, 1201² or 3601², the
+// south-west corner from the name such as `N36W085.hgt`) or an ESRI ASCII
+// grid (`.asc`, geographic or projected, see the README). Geographic grids
+// are projected about the geodetic origin (`wsph_domain_set_geo_origin`, or
+// else the grid's centre, which then becomes the origin). Errors:
+// `WSPH_ERR_IO` when the file cannot be read, `WSPH_ERR_FORMAT` naming the
+// line, field or byte offset when its content is malformed; the domain is
+// then left as it was.
+//
+// # Safety
+// `d` must be a live domain; `path` a NUL-terminated string.
+WsphStatus wsph_domain_load_heightmap_file(struct WsphDomain *d, const char *path);
+
+// Sets the geodetic origin of the local frame, WGS84 degrees (latitude
+// within ±89). A geographic grid already loaded is placed again about it,
+// which re-fills the domain at the grid's centre.
+//
+// # Safety
+// `d` must be a live domain.
+WsphStatus wsph_domain_set_geo_origin(struct WsphDomain *d, double lat_deg, double lon_deg);
+
+// Local coordinates of a WGS84 latitude/longitude (degrees) and altitude
+// (m): `out_xyz[0]` east and `[1]` north on the tangent plane of the
+// geodetic origin, `[2]` the altitude (comparable with terrain heights).
+// Needs an origin (set, or from a geographic grid).
+//
+// # Safety
+// `d` must be a live domain; `out_xyz` must point to 3 writable doubles.
+WsphStatus wsph_domain_geo_to_local(const struct WsphDomain *d,
+                                    double lat_deg,
+                                    double lon_deg,
+                                    double alt_m,
+                                    double *out_xyz);
+
+// WGS84 latitude and longitude (degrees) of local (x, y): the inverse of
+// `wsph_domain_geo_to_local`. Needs a geodetic origin.
+//
+// # Safety
+// `d` must be a live domain; `out_lat_deg` and `out_lon_deg` must point to
+// writable doubles.
+WsphStatus wsph_domain_local_to_geo(const struct WsphDomain *d,
+                                    double x,
+                                    double y,
+                                    double *out_lat_deg,
+                                    double *out_lon_deg);
 
 // Terrain height at world (x, y), m (bilinear; the edge holds outside).
 //

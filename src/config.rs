@@ -165,7 +165,34 @@ impl Default for Config {
     }
 }
 
+/// Named settings that trade accuracy for cost.
+///
+/// The spacings are a first choice, ahead of the accuracy-against-cost study
+/// that is to measure them: `Fast` 30 m (10 layers in the default 300 m
+/// column; fewer layers let thin columns develop density disturbances, see
+/// docs/physics.md), `Balanced` the defaults (20 m), `Accurate` 10 m. Every
+/// other field is the default.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Preset {
+    Fast,
+    Balanced,
+    Accurate,
+}
+
 impl Config {
+    /// The configuration of a preset; `Preset::Balanced` is [`Config::default`].
+    pub fn preset(p: Preset) -> Config {
+        let spacing = match p {
+            Preset::Fast => 30.0,
+            Preset::Balanced => 20.0,
+            Preset::Accurate => 10.0,
+        };
+        Config {
+            particle_spacing_m: spacing,
+            ..Config::default()
+        }
+    }
+
     /// Checks every field; the error names the field and its value.
     pub fn validate(&self) -> Result<()> {
         let dx = positive("particle_spacing_m", self.particle_spacing_m)?;

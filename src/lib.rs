@@ -9,7 +9,8 @@
 //! Module map (concepts, as in salva):
 //! - [`config`]: the scene configuration, defaults and all validation.
 //! - [`sph`]: kernels, neighbour grid, particle state, the solver step.
-//! - [`terrain`]: the height field, its sampling and swept collision.
+//! - [`terrain`]: the height field, its sampling and swept collision,
+//!   elevation files and geodetic helpers.
 //! - [`boundary`]: ghost particles under the terrain; inflow ring and lid.
 //! - [`domain`]: a [`Domain`] ties terrain, particle sets and wind together.
 //! - [`sample`]: the wind at a point; force and moment on probes.
@@ -43,10 +44,10 @@ pub mod sample;
 pub mod sph;
 pub mod terrain;
 
-pub use config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
+pub use config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Wall};
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};
 pub use glam;
 pub use sample::{Force, Probe, Sample, Source};
 pub use sph::Set;
-pub use terrain::HeightField;
+pub use terrain::{Dem, GeoOrigin, HeightField, Placement};

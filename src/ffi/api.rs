@@ -3,7 +3,7 @@
 
 use super::error;
 use super::types::*;
-use crate::config::{Config, Dim, Flags, GhostLayout, PressureKernel, Wall};
+use crate::config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Wall};
 use crate::domain::{Domain, Stats};
 use crate::error::Error;
 use crate::sample::{Probe, Sample, Source};
@@ -52,7 +52,10 @@ pub unsafe extern "C" fn wsph_last_error_message(buf: *mut c_char, len: usize) -
 }
 
 fn default_config() -> WsphConfig {
-    let c = Config::default();
+    c_config(&Config::default())
+}
+
+fn c_config(c: &Config) -> WsphConfig {
     WsphConfig {
         struct_size: std::mem::size_of::<WsphConfig>() as u32,
         dimensions: c.dim.count(),
@@ -60,7 +63,10 @@ fn default_config() -> WsphConfig {
         half_extent_x_m: c.half_extent_x_m,
         half_extent_y_m: c.half_extent_y_m,
         height_m: c.height_m,
-        wall: WSPH_WALL_FREE_SLIP,
+        wall: match c.wall {
+            Wall::FreeSlip => WSPH_WALL_FREE_SLIP,
+            Wall::NoSlip => WSPH_WALL_NO_SLIP,
+        },
         flags: c.flags.0,
         threads: c.threads,
         max_substeps: c.max_substeps,
@@ -71,8 +77,14 @@ fn default_config() -> WsphConfig {
         cfl: c.cfl,
         near_stiffness: c.near_stiffness,
         wind_relaxation_s: c.wind_relaxation_s,
-        ghost_layout: WSPH_GHOSTS_NORMAL,
-        pressure_kernel: WSPH_PRESSURE_POLY6,
+        ghost_layout: match c.ghost_layout {
+            GhostLayout::Normal => WSPH_GHOSTS_NORMAL,
+            GhostLayout::Vertical => WSPH_GHOSTS_VERTICAL,
+        },
+        pressure_kernel: match c.pressure_kernel {
+            PressureKernel::Poly6 => WSPH_PRESSURE_POLY6,
+            PressureKernel::Spiky => WSPH_PRESSURE_SPIKY,
+        },
     }
 }
 
@@ -89,6 +101,34 @@ pub unsafe extern "C" fn wsph_config_default(out: *mut WsphConfig) {
         // SAFETY: checked non-NULL; the caller provides a WsphConfig.
         unsafe { out.write(c) };
     }
+}
+
+/// Fills `*cfg` with a preset: `WSPH_PRESET_FAST`, `WSPH_PRESET_BALANCED`
+/// (what `wsph_config_default` gives) or `WSPH_PRESET_ACCURATE`. Every field
+/// is written, `struct_size` included; on error nothing is.
+///
+/// # Safety
+/// `cfg` must point to a writable `WsphConfig`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_config_preset(cfg: *mut WsphConfig, p: WsphPreset) -> WsphStatus {
+    ffi_guard!({
+        check_null!(cfg);
+        let preset = match pick(
+            "p",
+            p,
+            &[
+                ("WSPH_PRESET_FAST", Preset::Fast),
+                ("WSPH_PRESET_BALANCED", Preset::Balanced),
+                ("WSPH_PRESET_ACCURATE", Preset::Accurate),
+            ],
+        ) {
+            Ok(v) => v,
+            Err((status, message)) => return error::set(status, message.replacen("cfg: ", "", 1)),
+        };
+        // SAFETY: checked non-NULL; the caller provides a WsphConfig.
+        unsafe { cfg.write(c_config(&Config::preset(preset))) };
+        WSPH_OK
+    })
 }
 
 /// An enum-like config field: `value` indexes `choices` (their C names, in
@@ -277,6 +317,109 @@ pub unsafe extern "C" fn wsph_domain_load_heightmap(
         // SAFETY: checked non-NULL; a live domain.
         let d = unsafe { &mut *d };
         try_ffi!(d.inner.load_heightmap(terrain));
+        WSPH_OK
+    })
+}
+
+/// Loads an elevation file: an SRTM tile (`.hgt`, 1201² or 3601², the
+/// south-west corner from the name such as `N36W085.hgt`) or an ESRI ASCII
+/// grid (`.asc`, geographic or projected, see the README). Geographic grids
+/// are projected about the geodetic origin (`wsph_domain_set_geo_origin`, or
+/// else the grid's centre, which then becomes the origin). Errors:
+/// `WSPH_ERR_IO` when the file cannot be read, `WSPH_ERR_FORMAT` naming the
+/// line, field or byte offset when its content is malformed; the domain is
+/// then left as it was.
+///
+/// # Safety
+/// `d` must be a live domain; `path` a NUL-terminated string.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_load_heightmap_file(
+    d: *mut WsphDomain,
+    path: *const c_char,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, path);
+        // SAFETY: checked non-NULL; the caller provides a C string.
+        let bytes = unsafe { std::ffi::CStr::from_ptr(path) }.to_bytes();
+        let path = {
+            use std::os::unix::ffi::OsStrExt;
+            std::path::Path::new(std::ffi::OsStr::from_bytes(bytes))
+        };
+        // SAFETY: checked non-NULL; a live domain.
+        let d = unsafe { &mut *d };
+        try_ffi!(d.inner.load_heightmap_file(path));
+        WSPH_OK
+    })
+}
+
+/// Sets the geodetic origin of the local frame, WGS84 degrees (latitude
+/// within ±89). A geographic grid already loaded is placed again about it,
+/// which re-fills the domain at the grid's centre.
+///
+/// # Safety
+/// `d` must be a live domain.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_set_geo_origin(
+    d: *mut WsphDomain,
+    lat_deg: f64,
+    lon_deg: f64,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d);
+        // SAFETY: checked non-NULL; a live domain.
+        try_ffi!(unsafe { &mut *d }.inner.set_geo_origin(lat_deg, lon_deg));
+        WSPH_OK
+    })
+}
+
+/// Local coordinates of a WGS84 latitude/longitude (degrees) and altitude
+/// (m): `out_xyz[0]` east and `[1]` north on the tangent plane of the
+/// geodetic origin, `[2]` the altitude (comparable with terrain heights).
+/// Needs an origin (set, or from a geographic grid).
+///
+/// # Safety
+/// `d` must be a live domain; `out_xyz` must point to 3 writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_geo_to_local(
+    d: *const WsphDomain,
+    lat_deg: f64,
+    lon_deg: f64,
+    alt_m: f64,
+    out_xyz: *mut f64,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, out_xyz);
+        // SAFETY: checked non-NULL; a live domain.
+        let p = try_ffi!(unsafe { &*d }.inner.geo_to_local(lat_deg, lon_deg, alt_m));
+        // SAFETY: checked non-NULL; the caller provides 3 doubles.
+        unsafe { std::ptr::copy_nonoverlapping([p.x, p.y, p.z].as_ptr(), out_xyz, 3) };
+        WSPH_OK
+    })
+}
+
+/// WGS84 latitude and longitude (degrees) of local (x, y): the inverse of
+/// `wsph_domain_geo_to_local`. Needs a geodetic origin.
+///
+/// # Safety
+/// `d` must be a live domain; `out_lat_deg` and `out_lon_deg` must point to
+/// writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_local_to_geo(
+    d: *const WsphDomain,
+    x: f64,
+    y: f64,
+    out_lat_deg: *mut f64,
+    out_lon_deg: *mut f64,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, out_lat_deg, out_lon_deg);
+        // SAFETY: checked non-NULL; a live domain.
+        let (lat, lon) = try_ffi!(unsafe { &*d }.inner.local_to_geo(x, y));
+        // SAFETY: checked non-NULL.
+        unsafe {
+            out_lat_deg.write(lat);
+            out_lon_deg.write(lon);
+        }
         WSPH_OK
     })
 }

@@ -59,6 +59,15 @@ pub const WSPH_PRESSURE_POLY6: u32 = 0;
 /// `WsphConfig.pressure_kernel`: the thesis's spiky gradient.
 pub const WSPH_PRESSURE_SPIKY: u32 = 1;
 
+/// A named set of accuracy settings, for `wsph_config_preset`.
+pub type WsphPreset = u32;
+/// Coarser and cheaper: 30 m spacing.
+pub const WSPH_PRESET_FAST: WsphPreset = 0;
+/// The defaults of `wsph_config_default`: 20 m spacing.
+pub const WSPH_PRESET_BALANCED: WsphPreset = 1;
+/// Finer and dearer: 10 m spacing.
+pub const WSPH_PRESET_ACCURATE: WsphPreset = 2;
+
 /// `WsphSample.source`: interpolated from the SPH region.
 pub const WSPH_SOURCE_SPH: u32 = 0;
 /// `WsphSample.source`: in the inflow ring (frozen global wind).
