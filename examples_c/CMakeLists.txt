@@ -1,21 +1,32 @@
-# C and C++ tests of the windsph C ABI. Builds the library by calling cargo,
-# imports it, and builds every test with -Wall -Wextra -Werror -pedantic.
+# The windsph C side: builds the library by calling cargo and imports it;
+# the FDM demo, the C and C++ tests of the C ABI (every one built with
+# -Wall -Wextra -Werror -pedantic), and the install rules (library, header,
+# pkg-config file, CMake package config).
 cmake_minimum_required(VERSION 3.16)
 project(windsph_c C CXX)
 
 set(WINDSPH_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# The version is Cargo.toml's.
+file(STRINGS ${WINDSPH_ROOT}/Cargo.toml _version_line REGEX "^version = \"[0-9.]+\"" LIMIT_COUNT 1)
+string(REGEX REPLACE "^version = \"([0-9.]+)\"" "\\1" WINDSPH_VERSION "${_version_line}")
+string(REGEX MATCH "^[0-9]+" WINDSPH_VERSION_MAJOR "${WINDSPH_VERSION}")
 find_program(CARGO cargo)
 if(NOT CARGO)
   message(FATAL_ERROR "cargo is needed to build libwindsph")
 endif()
 set(WINDSPH_LIB ${WINDSPH_ROOT}/target/release/libwindsph.so)
 # The library's SONAME is libwindsph.so.0: the link name the loader looks for.
-add_custom_target(windsph_cargo ALL
+# The library is the output of cargo, rebuilt when a Rust source changes.
+file(GLOB_RECURSE WINDSPH_SOURCES CONFIGURE_DEPENDS ${WINDSPH_ROOT}/src/*.rs)
+add_custom_command(
+  OUTPUT ${WINDSPH_LIB}
   COMMAND ${CARGO} build --release --lib
   COMMAND ${CMAKE_COMMAND} -E create_symlink libwindsph.so ${WINDSPH_LIB}.0
   WORKING_DIRECTORY ${WINDSPH_ROOT}
-  BYPRODUCTS ${WINDSPH_LIB} ${WINDSPH_LIB}.0
+  DEPENDS ${WINDSPH_SOURCES} ${WINDSPH_ROOT}/Cargo.toml ${WINDSPH_ROOT}/build.rs
+  BYPRODUCTS ${WINDSPH_LIB}.0
   COMMENT "cargo build --release --lib")
+add_custom_target(windsph_cargo ALL DEPENDS ${WINDSPH_LIB})
 add_library(windsph SHARED IMPORTED)
 set_target_properties(windsph PROPERTIES
   IMPORTED_LOCATION ${WINDSPH_LIB}
@@ -26,6 +37,7 @@ set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_STANDARD 11)
 set(STRICT -Wall -Wextra -Werror -pedantic)
+set(BUNDLED_DEM WINDSPH_DEFAULT_DEM="${WINDSPH_ROOT}/data/jacksboro_fault_dem.asc")
 set(SANITIZE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
 
 enable_testing()
@@ -33,6 +45,7 @@ enable_testing()
 add_executable(api_test api_test.c)
 target_compile_options(api_test PRIVATE ${STRICT} ${SANITIZE})
 target_link_options(api_test PRIVATE ${SANITIZE})
+target_compile_definitions(api_test PRIVATE ${BUNDLED_DEM})
 target_link_libraries(api_test PRIVATE windsph)
 add_dependencies(api_test windsph_cargo)
 add_test(NAME api_test_asan_ubsan COMMAND api_test)
@@ -46,6 +59,7 @@ add_test(NAME cpp_header COMMAND cpp_test)
 find_program(VALGRIND valgrind)
 add_executable(api_test_plain api_test.c)
 target_compile_options(api_test_plain PRIVATE ${STRICT})
+target_compile_definitions(api_test_plain PRIVATE ${BUNDLED_DEM})
 target_link_libraries(api_test_plain PRIVATE windsph)
 add_dependencies(api_test_plain windsph_cargo)
 if(VALGRIND)
@@ -57,3 +71,40 @@ endif()
 
 add_test(NAME exports_and_soname
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_library.sh ${WINDSPH_LIB})
+
+# The FDM demo: a glider soaring Pine Mountain on the bundled DEM.
+add_executable(fdm_demo fdm_demo.c)
+target_compile_options(fdm_demo PRIVATE ${STRICT})
+target_compile_definitions(fdm_demo PRIVATE ${BUNDLED_DEM})
+target_link_libraries(fdm_demo PRIVATE windsph m)
+add_dependencies(fdm_demo windsph_cargo)
+# With 12 m/s from 315° (across the ridge) the glider soars on ridge lift;
+# in still air it sinks.
+add_test(NAME fdm_ridge_lift_climbs
+         COMMAND fdm_demo --wind 12 --from 315 --seconds 120 --expect climb)
+set_tests_properties(fdm_ridge_lift_climbs PROPERTIES
+  PASS_REGULAR_EXPRESSION "PASS: mean climb rate positive" TIMEOUT 1200)
+add_test(NAME fdm_no_wind_sinks
+         COMMAND fdm_demo --wind 0 --seconds 120 --expect sink)
+set_tests_properties(fdm_no_wind_sinks PROPERTIES
+  PASS_REGULAR_EXPRESSION "PASS: mean climb rate negative" TIMEOUT 1200)
+
+# Install: lib/libwindsph.so.<major> (+ the libwindsph.so link), the header,
+# lib/pkgconfig/windsph.pc and lib/cmake/windsph/ for find_package(windsph).
+include(CMakePackageConfigHelpers)
+configure_file(cmake/windsph.pc.in ${CMAKE_CURRENT_BINARY_DIR}/windsph.pc @ONLY)
+configure_file(cmake/windsph-config.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/windsph-config.cmake @ONLY)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/windsph-config-version.cmake
+  VERSION ${WINDSPH_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${WINDSPH_LIB} DESTINATION lib RENAME libwindsph.so.${WINDSPH_VERSION_MAJOR}
+        PERMISSIONS OWNER_READ OWNER_WRITE OWNER_EXECUTE GROUP_READ GROUP_EXECUTE WORLD_READ WORLD_EXECUTE)
+install(CODE "execute_process(COMMAND \${CMAKE_COMMAND} -E create_symlink libwindsph.so.${WINDSPH_VERSION_MAJOR}
+  \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/lib/libwindsph.so)")
+install(FILES ${WINDSPH_ROOT}/include/windsph.h DESTINATION include)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/windsph.pc DESTINATION lib/pkgconfig)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/windsph-config.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/windsph-config-version.cmake
+        DESTINATION lib/cmake/windsph)
+add_test(NAME install_pkgconfig_find_package
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${CMAKE_COMMAND} ${CMAKE_C_COMPILER}
+                 ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR})

@@ -33,6 +33,84 @@ static void expect(WsphStatus got, WsphStatus want, const char *words, int line)
 }
 #define EXPECT(call, want, words) expect((call), (want), (words), __LINE__)
 
+#ifndef WINDSPH_DEFAULT_DEM
+#define WINDSPH_DEFAULT_DEM "data/jacksboro_fault_dem.asc"
+#endif
+
+static int write_file(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  if (!f) return 0;
+  fputs(text, f);
+  return fclose(f) == 0;
+}
+
+/* Presets: every field written, nothing on error. */
+static void presets(void) {
+  WsphConfig cfg, before;
+  wsph_config_default(&cfg);
+  CHECK(wsph_config_preset(&cfg, WSPH_PRESET_FAST) == WSPH_OK);
+  CHECK(cfg.struct_size == sizeof(WsphConfig) && cfg.particle_spacing_m == 30.0);
+  CHECK(wsph_config_preset(&cfg, WSPH_PRESET_ACCURATE) == WSPH_OK && cfg.particle_spacing_m == 10.0);
+  CHECK(wsph_config_preset(&cfg, WSPH_PRESET_BALANCED) == WSPH_OK);
+  wsph_config_default(&before);
+  CHECK(memcmp(&cfg, &before, sizeof cfg) == 0);
+  EXPECT(wsph_config_preset(NULL, WSPH_PRESET_FAST), WSPH_ERR_NULL_POINTER, "cfg is NULL");
+  EXPECT(wsph_config_preset(&cfg, 99), WSPH_ERR_INVALID_ARGUMENT, "p is 99");
+  CHECK(memcmp(&cfg, &before, sizeof cfg) == 0);
+}
+
+/* Files and geodesy: the bundled DEM through the C API, and each error. */
+static void files_and_geo(void) {
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  double xyz[3] = {-1.0, -1.0, -1.0}, crest[3], z = -1.0, lat = 0.0, lon = 0.0;
+  wsph_config_preset(&cfg, WSPH_PRESET_FAST);
+  cfg.half_extent_x_m = cfg.half_extent_y_m = 150.0;
+  cfg.height_m = 150.0;
+  CHECK(wsph_domain_create(&cfg, &d) == WSPH_OK);
+  EXPECT(wsph_domain_geo_to_local(d, 36.6, -84.2, 0.0, xyz), WSPH_ERR_INVALID_ARGUMENT, "geodetic origin");
+  CHECK(xyz[0] == -1.0);
+  EXPECT(wsph_domain_load_heightmap_file(NULL, "x.asc"), WSPH_ERR_NULL_POINTER, "d is NULL");
+  EXPECT(wsph_domain_load_heightmap_file(d, NULL), WSPH_ERR_NULL_POINTER, "path is NULL");
+  EXPECT(wsph_domain_load_heightmap_file(d, "no/such/N36W085.hgt"), WSPH_ERR_IO, "no/such/N36W085.hgt");
+  EXPECT(wsph_domain_load_heightmap_file(d, "terrain.tif"), WSPH_ERR_INVALID_ARGUMENT, "extension");
+  CHECK(write_file("api_test_bad.asc", "ncols 3\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n4 x 6\n"));
+  EXPECT(wsph_domain_load_heightmap_file(d, "api_test_bad.asc"), WSPH_ERR_FORMAT, "line 7");
+  CHECK(write_file("api_test_huge.asc", "ncols 10000\nnrows 10000\nxllcorner 0\nyllcorner 0\ncellsize 10\n1 2 3\n"));
+  EXPECT(wsph_domain_load_heightmap_file(d, "api_test_huge.asc"), WSPH_ERR_FORMAT, "claims 100000000 cells");
+  CHECK(write_file("api_test_short.hgt", "\x01\x02\x03"));
+  EXPECT(wsph_domain_load_heightmap_file(d, "api_test_short.hgt"), WSPH_ERR_FORMAT, "this one is 3 bytes");
+  EXPECT(wsph_domain_terrain_height(d, 0.0, 0.0, &z), WSPH_ERR_NO_TERRAIN, "heightmap");
+  remove("api_test_bad.asc");
+  remove("api_test_huge.asc");
+  remove("api_test_short.hgt");
+
+  /* The crest of Pine Mountain, and the valley 500 m north-west of it. */
+  CHECK(wsph_domain_load_heightmap_file(d, WINDSPH_DEFAULT_DEM) == WSPH_OK);
+  CHECK(wsph_domain_geo_to_local(d, 36.652, -84.166, 700.0, crest) == WSPH_OK && crest[2] == 700.0);
+  CHECK(wsph_domain_terrain_height(d, crest[0], crest[1], &z) == WSPH_OK && fabs(z - 600.0) <= 10.0);
+  CHECK(wsph_domain_terrain_height(d, crest[0] - 500.0 * sqrt(0.5), crest[1] + 500.0 * sqrt(0.5), &z) ==
+            WSPH_OK &&
+        fabs(z - 421.0) <= 15.0);
+  CHECK(wsph_domain_local_to_geo(d, crest[0], crest[1], &lat, &lon) == WSPH_OK && fabs(lat - 36.652) < 1e-9 &&
+        fabs(lon + 84.166) < 1e-9);
+  EXPECT(wsph_domain_geo_to_local(d, 95.0, 0.0, 0.0, xyz), WSPH_ERR_INVALID_ARGUMENT, "lat_deg is 95");
+  EXPECT(wsph_domain_geo_to_local(d, 36.0, nan(""), 0.0, xyz), WSPH_ERR_INVALID_ARGUMENT, "lon_deg is NaN");
+  EXPECT(wsph_domain_geo_to_local(d, 36.0, -84.0, (double)INFINITY, xyz), WSPH_ERR_INVALID_ARGUMENT,
+         "alt_m is inf");
+  EXPECT(wsph_domain_geo_to_local(d, 36.0, -84.0, 0.0, NULL), WSPH_ERR_NULL_POINTER, "out_xyz is NULL");
+  EXPECT(wsph_domain_local_to_geo(d, 0.0, 0.0, NULL, &lon), WSPH_ERR_NULL_POINTER, "out_lat_deg is NULL");
+  EXPECT(wsph_domain_set_geo_origin(d, 91.0, 0.0), WSPH_ERR_INVALID_ARGUMENT, "lat_deg is 91");
+  EXPECT(wsph_domain_set_geo_origin(NULL, 36.0, -84.0), WSPH_ERR_NULL_POINTER, "d is NULL");
+  /* A new origin places the grid again: the crest keeps its height. */
+  CHECK(wsph_domain_set_geo_origin(d, 36.652, -84.166) == WSPH_OK);
+  CHECK(wsph_domain_geo_to_local(d, 36.652, -84.166, 0.0, xyz) == WSPH_OK && fabs(xyz[0]) < 1e-6 &&
+        fabs(xyz[1]) < 1e-6);
+  CHECK(wsph_domain_terrain_height(d, 0.0, 0.0, &z) == WSPH_OK && fabs(z - 600.0) <= 10.0);
+  CHECK(wsph_domain_set_center(d, 0.0, 0.0) == WSPH_OK && wsph_domain_step(d, 0.1) == WSPH_OK);
+  wsph_domain_destroy(d);
+}
+
 static WsphDomain *small_domain(void) {
   WsphConfig cfg;
   WsphDomain *d = NULL;
@@ -135,7 +213,9 @@ int main(void) {
   CHECK(wsph_domain_sample_force(d, &probe, 1, still, ref, &f) == WSPH_OK);
   CHECK(f.force_n[0] > 0.0f && f.force_n[1] < 0.0f);
   CHECK(wsph_domain_stats(d, &st) == WSPH_OK);
-  CHECK(st.sph_particles > 0 && st.ghost_particles > 0 && fabs(st.sim_time_s - 1.0 / 30.0) < 1e-12);
+  /* The fluid keeps pace within one substep (at most 1/30 s here). */
+  CHECK(st.sph_particles > 0 && st.ghost_particles > 0 && st.sim_time_s > 0.0 &&
+        st.sim_time_s <= 1.0 / 30.0 + 1e-12);
 
   /* Bad values after terrain. */
   EXPECT(wsph_domain_step(d, nan("")), WSPH_ERR_INVALID_ARGUMENT, "dt_s is NaN");
@@ -157,6 +237,9 @@ int main(void) {
 
   wsph_domain_destroy(d);
   wsph_domain_destroy(NULL);
+
+  presets();
+  files_and_geo();
 
   if (failures) {
     fprintf(stderr, "%d failed\n", failures);

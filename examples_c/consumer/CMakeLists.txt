@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.16)
+project(windsph_consumer C)
+find_package(windsph 0.1 REQUIRED)
+add_executable(consumer consumer.c)
+target_compile_options(consumer PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(consumer PRIVATE windsph::windsph)
