@@ -377,7 +377,7 @@ int main(int argc, char **argv) {
   double *frame_cost;
   long frames, f;
   double t0_z, sum_cost = 0.0, wall0, min_agl = 1e9;
-  int status = 0;
+  int status = 0, landed = 0;
 
   if (parse(argc, argv, &o)) return 2;
   frames = (long)(o.seconds * FRAME_HZ + 0.5);
@@ -490,8 +490,10 @@ int main(int argc, char **argv) {
     }
     if (fm.pos[2] - ground < min_agl) min_agl = fm.pos[2] - ground;
     if (fm.pos[2] <= ground) {
-      fprintf(stderr, "fdm_demo: the glider hit the terrain at t = %.2f s\n", (double)f / FRAME_HZ);
-      status = 2;
+      /* Out of lift, the glider meets the ridge: the flight ends there. */
+      landed = 1;
+      f++;
+      printf("# the glider reached the terrain at t = %.2f s\n", (double)f / FRAME_HZ);
       break;
     }
     if (!o.quiet && (f + 1) % FRAME_HZ == 0) {
@@ -511,22 +513,24 @@ int main(int argc, char **argv) {
     }
   }
   if (status == 0) {
-    double wall = now_s() - wall0, climb = (fm.pos[2] - t0_z) / o.seconds;
+    double flown = (double)f / FRAME_HZ;
+    double wall = now_s() - wall0, climb = (fm.pos[2] - t0_z) / flown;
+    frames = f;
     double energy_climb =
         (fm.pos[2] + fm.airspeed_mps * fm.airspeed_mps / (2 * G) - t0_z -
-         fm.target_airspeed_mps * fm.target_airspeed_mps / (2 * G)) / o.seconds;
+         fm.target_airspeed_mps * fm.target_airspeed_mps / (2 * G)) / flown;
     qsort(frame_cost, (size_t)frames, sizeof *frame_cost, cmp_double);
     wsph_domain_stats(d, &st);
     printf("summary: mean climb rate %+.3f m/s over %.0f s (total energy %+.3f m/s), lowest %.1f m above ground\n",
-           climb, o.seconds, energy_climb, min_agl);
+           climb, flown, energy_climb, min_agl);
     printf("summary: frame cost (library calls) mean %.3f ms, p99 %.3f ms, max %.3f ms over %ld frames at %d Hz\n",
            1e3 * sum_cost / frames, 1e3 * frame_cost[(size_t)(0.99 * (frames - 1))], 1e3 * frame_cost[frames - 1],
            frames, FRAME_HZ);
     printf("summary: %.1f s simulated in %.1f s (real-time factor %.2f); %llu SPH + %llu inflow + %llu ghost particles\n",
-           o.seconds, wall, o.seconds / wall, (unsigned long long)st.sph_particles,
+           flown, wall, flown / wall, (unsigned long long)st.sph_particles,
            (unsigned long long)st.inflow_particles, (unsigned long long)st.ghost_particles);
-    if (o.expect > 0 && !(climb > 0.0)) {
-      printf("FAIL: expected a positive mean climb rate (ridge lift)\n");
+    if (o.expect > 0 && (!(climb > 0.0) || landed)) {
+      printf("FAIL: expected a positive mean climb rate (ridge lift) over the whole flight\n");
       status = 1;
     } else if (o.expect < 0 && !(climb < 0.0)) {
       printf("FAIL: expected a negative mean climb rate (no wind, no lift)\n");

@@ -249,6 +249,13 @@ fn frozen_density(params: &Params, agl: f32, top: f32) -> f32 {
     }
 }
 
+/// Where a geographic grid came from.
+#[derive(Debug)]
+enum GeoSource {
+    File(std::path::PathBuf),
+    Grid(Dem),
+}
+
 /// A simulated region of air around an aircraft.
 pub struct Domain {
     cfg: Config,
@@ -258,9 +265,9 @@ pub struct Domain {
     /// Geodetic origin of the local frame: set explicitly, or the centre of
     /// the last geographic grid loaded.
     geo: Option<GeoOrigin>,
-    /// The last geographic grid loaded, kept to re-place it when the origin
-    /// is set afterwards.
-    geo_dem: Option<Dem>,
+    /// Where the last geographic grid came from, to place it again when the
+    /// origin is set afterwards (a file is read again rather than kept).
+    geo_source: Option<GeoSource>,
     /// Time asked for by `step` that the fluid has not yet covered: less than
     /// one stable substep, carried into the next call.
     pending: f64,
@@ -293,7 +300,7 @@ impl Domain {
             wind: Vec3::ZERO,
             pool,
             geo: None,
-            geo_dem: None,
+            geo_source: None,
             pending: 0.0,
             sim_time: 0.0,
             substeps_last: 0,
@@ -308,7 +315,7 @@ impl Domain {
     /// Loads the terrain and fills the domain, centred on the terrain's centre,
     /// with air moving at the global wind. Resets the simulated time.
     pub fn load_heightmap(&mut self, terrain: HeightField) -> Result<()> {
-        self.geo_dem = None;
+        self.geo_source = None;
         self.place(terrain);
         Ok(())
     }
@@ -320,16 +327,31 @@ impl Domain {
     /// the origin); a projected grid keeps its coordinates as the local frame.
     /// On error the domain is left as it was.
     pub fn load_heightmap_file(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
-        let dem = Dem::read(path.as_ref())?;
-        self.load_dem(dem)
+        let path = path.as_ref();
+        let dem = Dem::read(path)?;
+        self.load_parsed(&dem)?;
+        if self.geo_source.is_some() {
+            self.geo_source = Some(GeoSource::File(path.to_path_buf()));
+        }
+        Ok(())
     }
 
     /// Loads a parsed grid (see [`Domain::load_heightmap_file`]).
     pub fn load_dem(&mut self, dem: Dem) -> Result<()> {
+        self.load_parsed(&dem)?;
+        if self.geo_source.is_some() {
+            self.geo_source = Some(GeoSource::Grid(dem));
+        }
+        Ok(())
+    }
+
+    /// Places and loads a grid; `geo_source` is Some (to be filled in) for a
+    /// geographic grid and None for a projected one.
+    fn load_parsed(&mut self, dem: &Dem) -> Result<()> {
         match dem.placement {
             Placement::Projected { .. } => {
                 let hf = dem.to_height_field(None)?;
-                self.geo_dem = None;
+                self.geo_source = None;
                 self.place(hf);
             }
             Placement::Geographic { .. } => {
@@ -339,7 +361,7 @@ impl Domain {
                 };
                 let hf = self.pool.install(|| dem.to_height_field(Some(&origin)))?;
                 self.geo = Some(origin);
-                self.geo_dem = Some(dem);
+                self.geo_source = Some(GeoSource::File(Default::default()));
                 self.place(hf);
             }
         }
@@ -347,12 +369,22 @@ impl Domain {
     }
 
     /// Sets the geodetic origin of the local frame (WGS84 degrees). A
-    /// geographic grid already loaded is placed again about the new origin,
-    /// which re-fills the domain at its centre (as a fresh load does).
+    /// geographic grid already loaded is placed again about the new origin
+    /// (a file is read again), which re-fills the domain at its centre, as a
+    /// fresh load does. On error nothing changes.
     pub fn set_geo_origin(&mut self, lat_deg: f64, lon_deg: f64) -> Result<()> {
         let origin = GeoOrigin::new(lat_deg, lon_deg)?;
-        if let Some(dem) = &self.geo_dem {
-            let hf = self.pool.install(|| dem.to_height_field(Some(&origin)))?;
+        let hf = match &self.geo_source {
+            None => None,
+            Some(GeoSource::Grid(dem)) => {
+                Some(self.pool.install(|| dem.to_height_field(Some(&origin)))?)
+            }
+            Some(GeoSource::File(path)) => {
+                let dem = Dem::read(path)?;
+                Some(self.pool.install(|| dem.to_height_field(Some(&origin)))?)
+            }
+        };
+        if let Some(hf) = hf {
             self.place(hf);
         }
         self.geo = Some(origin);

@@ -188,9 +188,11 @@ impl Dem {
         let rows = ((y_hi - y_lo) / cell_y).ceil() as usize + 1;
         match cols.checked_mul(rows) {
             Some(n) if n <= MAX_GRID_POINTS => {}
-            _ => return Err(Error::invalid(format!(
+            _ => {
+                return Err(Error::invalid(format!(
                 "the projected grid would have {cols} x {rows} points; at most {MAX_GRID_POINTS}"
-            ))),
+            )))
+            }
         }
         let mut heights = vec![0.0f32; cols * rows];
         use rayon::prelude::*;
