@@ -66,7 +66,8 @@ fn main() {
     d.set_global_wind(Vec3::new(10.0, 5.0, 0.0)).unwrap();
     d.step(0.2).unwrap();
     let hf = d.terrain().unwrap();
-    let local = (hf.cols() * hf.rows() * 4) as f64;
+    let (hf_cols, hf_rows) = (hf.cols(), hf.rows());
+    let local = (hf_cols * hf_rows * 4) as f64;
     let s = d.stats();
 
     let c = d.center().unwrap();
@@ -96,9 +97,7 @@ fn main() {
         median(parse)
     );
     println!(
-        "| projection onto the local grid ({} x {}), median of 3 | {:.2} s |",
-        hf.cols(),
-        hf.rows(),
+        "| projection onto the local grid ({hf_cols} x {hf_rows}), median of 3 | {:.2} s |",
         median(project)
     );
     println!("| `load_heightmap_file` (parse, project, fill the domain) | {load:.2} s |");
