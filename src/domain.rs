@@ -329,30 +329,25 @@ impl Domain {
     pub fn load_heightmap_file(&mut self, path: impl AsRef<std::path::Path>) -> Result<()> {
         let path = path.as_ref();
         let dem = Dem::read(path)?;
-        self.load_parsed(&dem)?;
-        if self.geo_source.is_some() {
-            self.geo_source = Some(GeoSource::File(path.to_path_buf()));
-        }
+        let geographic = self.load_parsed(&dem)?;
+        self.geo_source = geographic.then(|| GeoSource::File(path.to_path_buf()));
         Ok(())
     }
 
     /// Loads a parsed grid (see [`Domain::load_heightmap_file`]).
     pub fn load_dem(&mut self, dem: Dem) -> Result<()> {
-        self.load_parsed(&dem)?;
-        if self.geo_source.is_some() {
-            self.geo_source = Some(GeoSource::Grid(dem));
-        }
+        let geographic = self.load_parsed(&dem)?;
+        self.geo_source = geographic.then_some(GeoSource::Grid(dem));
         Ok(())
     }
 
-    /// Places and loads a grid; `geo_source` is Some (to be filled in) for a
-    /// geographic grid and None for a projected one.
-    fn load_parsed(&mut self, dem: &Dem) -> Result<()> {
+    /// Places and loads a grid; returns whether it was geographic.
+    fn load_parsed(&mut self, dem: &Dem) -> Result<bool> {
         match dem.placement {
             Placement::Projected { .. } => {
                 let hf = dem.to_height_field(None)?;
-                self.geo_source = None;
                 self.place(hf);
+                Ok(false)
             }
             Placement::Geographic { .. } => {
                 let origin = match self.geo {
@@ -361,11 +356,10 @@ impl Domain {
                 };
                 let hf = self.pool.install(|| dem.to_height_field(Some(&origin)))?;
                 self.geo = Some(origin);
-                self.geo_source = Some(GeoSource::File(Default::default()));
                 self.place(hf);
+                Ok(true)
             }
         }
-        Ok(())
     }
 
     /// Sets the geodetic origin of the local frame (WGS84 degrees). A

@@ -426,3 +426,71 @@ fn geo_arguments_are_checked() {
         assert!(e.message.contains(words), "{}", e.message);
     }
 }
+
+/// Vast terrain: a whole 3601² SRTM tile serves a domain while only the
+/// domain's neighbourhood is prepared, and a 20 km move brings the new
+/// neighbourhood in. (Load time and memory are measured by
+/// `examples/terrain_bench.rs`, not here.)
+#[test]
+fn a_whole_srtm_tile_prepares_only_the_neighbourhood() {
+    let dir = std::env::temp_dir().join(format!("windsph-tile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("N36W085.hgt");
+    let n = 3601;
+    let bytes = hgt_bytes(n, |r, c| {
+        (300.0 + 100.0 * ((r + c) as f64 / 200.0).sin()) as i16
+    });
+    std::fs::write(&path, bytes).unwrap();
+    let mut cfg = Config::default();
+    cfg.half_extent_x_m = 200.0;
+    cfg.half_extent_y_m = 200.0;
+    cfg.height_m = 100.0;
+    let mut big = Domain::new(cfg.clone()).unwrap();
+    big.load_heightmap_file(&path).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let hf = big.terrain().unwrap();
+    assert!(hf.cols() > 3600 && hf.rows() > 3600);
+    // The same domain over a small grid lays as many ghosts (to within the
+    // sub-columns that steeper ground takes): the count is the footprint's,
+    // not the tile's.
+    let mut small = Domain::new(cfg).unwrap();
+    small
+        .load_heightmap(
+            windsph::HeightField::from_fn(40, 40, 25.0, -500.0, -500.0, |_, _| 300.0).unwrap(),
+        )
+        .unwrap();
+    let (gb, gs) = (big.stats().ghost_particles, small.stats().ghost_particles);
+    assert!(
+        gb >= gs && gb <= 2 * gs,
+        "ghosts: tile {gb}, small grid {gs}"
+    );
+    let reach = |d: &Domain| {
+        let c = d.center().unwrap();
+        let g = d.ghosts().unwrap();
+        (0..g.pos.len())
+            .map(|i| {
+                let p = g.world(i);
+                (p.x - c.x).abs().max((p.y - c.y).abs())
+            })
+            .fold(0.0f64, f64::max)
+    };
+    let before = reach(&big);
+    let c = big.center().unwrap();
+    big.set_center(c.x + 20_000.0, c.y).unwrap();
+    big.step(0.1).unwrap();
+    let after = reach(&big);
+    // Ghosts lie under the footprint (200 m + ring + a spacing) of the new centre.
+    assert!(
+        after < 320.0 && (after - before).abs() < 25.0,
+        "{before} -> {after}"
+    );
+    let z = big.terrain_height(c.x + 20_000.0, c.y).unwrap();
+    let g = big.ghosts().unwrap();
+    let highest = (0..g.pos.len())
+        .map(|i| g.world(i).z)
+        .fold(f64::MIN, f64::max);
+    assert!(
+        highest < z + 100.0 && highest > z - 200.0,
+        "ghosts at {highest}, ground {z}"
+    );
+}

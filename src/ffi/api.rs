@@ -341,9 +341,21 @@ pub unsafe extern "C" fn wsph_domain_load_heightmap_file(
         check_null!(d, path);
         // SAFETY: checked non-NULL; the caller provides a C string.
         let bytes = unsafe { std::ffi::CStr::from_ptr(path) }.to_bytes();
+        // Unix paths are bytes; elsewhere a path must be UTF-8.
+        #[cfg(unix)]
         let path = {
             use std::os::unix::ffi::OsStrExt;
             std::path::Path::new(std::ffi::OsStr::from_bytes(bytes))
+        };
+        #[cfg(not(unix))]
+        let path = match std::str::from_utf8(bytes) {
+            Ok(s) => std::path::Path::new(s),
+            Err(e) => {
+                return error::set(
+                    WSPH_ERR_INVALID_ARGUMENT,
+                    format!("path is not UTF-8 (byte {})", e.valid_up_to()),
+                )
+            }
         };
         // SAFETY: checked non-NULL; a live domain.
         let d = unsafe { &mut *d };
