@@ -658,6 +658,33 @@ impl Domain {
         s
     }
 
+    /// Heap memory of the particle sets (fluid, ring, lid and ghosts, with
+    /// their neighbour grids and scratch), bytes; the terrain is not counted.
+    pub fn particle_heap_bytes(&self) -> usize {
+        self.sim
+            .as_ref()
+            .map_or(0, |s| s.fluid.heap_bytes() + s.ghosts.heap_bytes())
+    }
+
+    /// Mean number of neighbours (fluid and ghost, within the support
+    /// radius, itself excluded) of an SPH particle.
+    pub fn mean_neighbours(&self) -> f64 {
+        let Some(sim) = &self.sim else { return 0.0 };
+        let (f, g, h2) = (&sim.fluid, &sim.ghosts, sim.params.kernels.h2);
+        let (mut total, mut n) = (0usize, 0usize);
+        for i in 0..f.len() {
+            if f.set[i] != Set::Sph {
+                continue;
+            }
+            n += 1;
+            f.grid
+                .for_each_neighbour(&f.pos, f.pos[i], h2, |j, _, _| total += usize::from(j != i));
+            g.grid
+                .for_each_neighbour(&g.pos, f.pos[i], h2, |_, _, _| total += 1);
+        }
+        total as f64 / n.max(1) as f64
+    }
+
     /// The particles, for tests, pictures and studies.
     pub fn particles(&self) -> Option<Particles<'_>> {
         let sim = self.sim.as_ref()?;

@@ -87,6 +87,23 @@ impl Ghosts {
 
     /// Lays the ghosts under the footprint around `spec.center`, unless the
     /// current layout already covers the same columns in the same frame.
+    /// Heap memory held, bytes.
+    pub fn heap_bytes(&self) -> usize {
+        12 * (self.pos.capacity()
+            + self.mirror.capacity()
+            + self.normal.capacity()
+            + self.foot.capacity()
+            + self.vel.capacity()
+            + self.scratch_v.capacity())
+            + 4 * (self.mass.capacity()
+                + self.density.capacity()
+                + self.pressure.capacity()
+                + self.perm.capacity()
+                + self.scratch_f.capacity())
+            + self.used.capacity()
+            + self.grid.heap_bytes()
+    }
+
     pub fn lay(
         &mut self,
         terrain: &HeightField,

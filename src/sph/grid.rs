@@ -108,6 +108,11 @@ impl CellGrid {
         self.keys = keys;
     }
 
+    /// Heap memory held, bytes.
+    pub fn heap_bytes(&self) -> usize {
+        4 * (self.start.capacity() + self.keys.capacity() + self.counts.capacity())
+    }
+
     fn dims_for(&self, extent: Vec3, cell: f32) -> [usize; 3] {
         let along = |e: f32| {
             ((e / cell).floor() as usize)

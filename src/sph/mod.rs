@@ -191,6 +191,28 @@ impl Fluid {
         self.pos.is_empty()
     }
 
+    /// Heap memory held by the particle arrays, the grid and the scratch, bytes.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        self.pos.capacity() * 12
+            + self.vel.capacity() * 12
+            + self.set.capacity() * size_of_val(&Set::Sph)
+            + self.id.capacity() * 4
+            + self.agl.capacity() * 4
+            + self.density.capacity() * 4
+            + self.pressure.capacity() * 4
+            + self.near.capacity() * 4
+            + self.accel.capacity() * 12
+            + self.near_ground.capacity()
+            + self.grid.heap_bytes()
+            + self.partial_sums.capacity() * 32
+            + self.perm.capacity() * 4
+            + self.scratch_v.capacity() * 12
+            + self.scratch_f.capacity() * 4
+            + self.scratch_s.capacity() * size_of_val(&Set::Sph)
+            + self.scratch_u.capacity() * 4
+    }
+
     /// Sizes the per-substep arrays.
     pub fn resize_work(&mut self) {
         let n = self.len();

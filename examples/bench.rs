@@ -1,0 +1,235 @@
+//! Throughput table: for each scene and thread count, the SPH particle-steps
+//! per second, the real-time factor, neighbours per particle and heap bytes
+//! per particle (all sets counted); for `pine`, the cost of a wind sample
+//! (a batch of 10 000 random points through `wsph_domain_sample_wind_batch`)
+//! and of the force on 32 probes, on one thread.
+//!
+//!     cargo run --release --example bench            # every scene
+//!     cargo run --release --example bench -- quick   # without the 1M box
+
+use std::time::Instant;
+use windsph::ffi::*;
+use windsph::glam::Vec3;
+use windsph::{Config, Domain, HeightField};
+
+const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// A scene: its configuration, terrain loader and wind.
+struct Scene {
+    name: String,
+    cfg: Config,
+    load: fn(&mut Domain),
+    wind: Vec3,
+}
+
+fn flat(d: &mut Domain) {
+    let hf =
+        HeightField::new(vec![0.0; 4], 2, 2, 20_000.0, 20_000.0, -10_000.0, -10_000.0).unwrap();
+    d.load_heightmap(hf).unwrap();
+}
+
+fn ridge(d: &mut Domain) {
+    let hf = HeightField::from_fn(161, 161, 12.5, -1000.0, -1000.0, |x, _| {
+        150.0 * (-(x / 300.0).powi(2)).exp()
+    })
+    .unwrap();
+    d.load_heightmap(hf).unwrap();
+}
+
+fn pine(d: &mut Domain) {
+    d.load_heightmap_file(DEM).unwrap();
+    let c = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
+    d.set_center(c.x, c.y).unwrap();
+}
+
+fn scenes(quick: bool) -> Vec<Scene> {
+    let mut out = Vec::new();
+    let sizes: &[f64] = if quick {
+        &[260.0, 820.0]
+    } else {
+        &[260.0, 820.0, 2580.0]
+    };
+    for &half in sizes {
+        let mut cfg = Config::default();
+        cfg.half_extent_x_m = half;
+        cfg.half_extent_y_m = half;
+        out.push(Scene {
+            name: format!("box {:.0} m", 2.0 * half),
+            cfg,
+            load: flat,
+            wind: Vec3::new(10.0, 0.0, 0.0),
+        });
+    }
+    out.push(Scene {
+        name: "ridge3d".into(),
+        cfg: Config::default(),
+        load: ridge,
+        wind: Vec3::new(15.0, 0.0, 0.0),
+    });
+    let mut cfg = Config::default();
+    cfg.half_extent_x_m = 750.0;
+    cfg.half_extent_y_m = 750.0;
+    out.push(Scene {
+        name: "pine".into(),
+        cfg,
+        load: pine,
+        wind: Vec3::new(1.0, -1.0, 0.0).normalize() * 12.0,
+    });
+    out
+}
+
+/// Median wall time and simulated time of one substep.
+fn run(scene: &Scene, threads: u32) -> (Domain, f64, f64) {
+    let mut cfg = scene.cfg.clone();
+    cfg.threads = threads;
+    let mut d = Domain::new(cfg).unwrap();
+    (scene.load)(&mut d);
+    d.set_global_wind(scene.wind).unwrap();
+    for _ in 0..3 {
+        d.substep(1.0).unwrap();
+    }
+    let n = if d.stats().sph_particles > 500_000 {
+        3
+    } else {
+        7
+    };
+    let (mut wall, mut sim) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        let t = Instant::now();
+        let dt = d.substep(1.0).unwrap();
+        wall.push(t.elapsed().as_secs_f64());
+        sim.push(dt);
+    }
+    (d, median(wall), median(sim))
+}
+
+/// ns per sample and µs per 32-probe force, through the C API, one thread.
+fn sample_costs() -> (f64, f64) {
+    let mut cfg = std::mem::MaybeUninit::<WsphConfig>::uninit();
+    // SAFETY: wsph_config_default writes the whole struct.
+    let mut cfg = unsafe {
+        wsph_config_default(cfg.as_mut_ptr());
+        cfg.assume_init()
+    };
+    cfg.half_extent_x_m = 750.0;
+    cfg.half_extent_y_m = 750.0;
+    cfg.threads = 1;
+    let mut d: *mut WsphDomain = std::ptr::null_mut();
+    let path = std::ffi::CString::new(DEM).unwrap();
+    let mut c = [0.0f64; 3];
+    let wind = [8.5f32, -8.5, 0.0];
+    // SAFETY: valid pointers throughout; the domain is destroyed at the end.
+    unsafe {
+        assert_eq!(wsph_domain_create(&cfg, &mut d), WSPH_OK);
+        assert_eq!(wsph_domain_load_heightmap_file(d, path.as_ptr()), WSPH_OK);
+        assert_eq!(
+            wsph_domain_geo_to_local(d, 36.652, -84.166, 0.0, c.as_mut_ptr()),
+            WSPH_OK
+        );
+        assert_eq!(wsph_domain_set_center(d, c[0], c[1]), WSPH_OK);
+        assert_eq!(wsph_domain_set_global_wind(d, wind.as_ptr()), WSPH_OK);
+        assert_eq!(wsph_domain_step(d, 0.1), WSPH_OK);
+    }
+    let mut state = 12345u64;
+    let mut rnd = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let count = 10_000;
+    let mut pts = Vec::with_capacity(3 * count);
+    for _ in 0..count {
+        let (x, y) = (c[0] + (rnd() - 0.5) * 1400.0, c[1] + (rnd() - 0.5) * 1400.0);
+        let mut z = 0.0;
+        // SAFETY: valid pointers.
+        unsafe { wsph_domain_terrain_height(d, x, y, &mut z) };
+        pts.extend_from_slice(&[x, y, z + 5.0 + rnd() * 290.0]);
+    }
+    let mut out = vec![WsphSample::default(); count];
+    let mut per_sample = Vec::new();
+    for _ in 0..7 {
+        let t = Instant::now();
+        // SAFETY: 3·count positions, count samples.
+        let s = unsafe { wsph_domain_sample_wind_batch(d, pts.as_ptr(), count, out.as_mut_ptr()) };
+        per_sample.push(t.elapsed().as_secs_f64() * 1e9 / count as f64);
+        assert_eq!(s, WSPH_OK);
+    }
+    let probes: Vec<WsphProbe> = (0..32)
+        .map(|k| WsphProbe {
+            position: [c[0] + (k as f64 - 16.0) * 0.5, c[1], pts[2] + 100.0],
+            area_m2: 0.5,
+            drag_coefficient: 0.1,
+        })
+        .collect();
+    let mut force = WsphForce::default();
+    let v = [25.0f32, 0.0, 0.0];
+    let mut per_force = Vec::new();
+    for _ in 0..7 {
+        let t = Instant::now();
+        for _ in 0..1000 {
+            // SAFETY: 32 probes, valid vectors.
+            let s = unsafe {
+                wsph_domain_sample_force(
+                    d,
+                    probes.as_ptr(),
+                    32,
+                    v.as_ptr(),
+                    probes[16].position.as_ptr(),
+                    &mut force,
+                )
+            };
+            assert_eq!(s, WSPH_OK);
+        }
+        per_force.push(t.elapsed().as_secs_f64() * 1e6 / 1000.0);
+    }
+    // SAFETY: created above.
+    unsafe { wsph_domain_destroy(d) };
+    (median(per_sample), median(per_force))
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "quick");
+    println!("| scene | solver | SPH particles | all particles | neighbours | threads | particle-steps/s | substep | real-time factor | bytes/particle |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for scene in scenes(quick) {
+        let mut one = 0.0;
+        for threads in [1, 2] {
+            let (d, wall, sim) = run(&scene, threads);
+            let s = d.stats();
+            let all = s.sph_particles + s.inflow_particles + s.lid_particles + s.ghost_particles;
+            let rate = s.sph_particles as f64 / wall;
+            if threads == 1 {
+                one = rate;
+            }
+            println!(
+                "| {} | WCSPH | {} | {} | {:.1} | {} | {:.2} M{} | {:.1} ms | {:.2} | {:.0} |",
+                scene.name,
+                s.sph_particles,
+                all,
+                d.mean_neighbours(),
+                threads,
+                rate / 1e6,
+                if threads == 2 {
+                    format!(" ({:.2}x)", rate / one)
+                } else {
+                    String::new()
+                },
+                wall * 1e3,
+                sim / wall,
+                d.particle_heap_bytes() as f64 / all as f64,
+            );
+        }
+    }
+    let (ns, us) = sample_costs();
+    println!();
+    println!("| pine, one thread | cost |");
+    println!("|---|---|");
+    println!("| wind sample (batch of 10 000 random points, `wsph_domain_sample_wind_batch`) | {ns:.0} ns |");
+    println!("| force on 32 probes (`wsph_domain_sample_force`) | {us:.2} µs |");
+}
