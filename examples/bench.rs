@@ -6,6 +6,7 @@
 //!
 //!     cargo run --release --example bench            # every scene
 //!     cargo run --release --example bench -- quick   # without the 1M box
+//!     cargo run --release --example bench -- quick pine   # scenes whose name has "pine"
 
 use std::time::Instant;
 use windsph::ffi::*;
@@ -195,9 +196,13 @@ fn sample_costs() -> (f64, f64) {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
+    let only: Vec<String> = std::env::args().skip(1).filter(|a| a != "quick").collect();
     println!("| scene | solver | SPH particles | all particles | neighbours | threads | particle-steps/s | substep | real-time factor | bytes/particle |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for scene in scenes(quick) {
+        if !only.is_empty() && !only.iter().any(|o| scene.name.contains(o.as_str())) {
+            continue;
+        }
         let mut one = 0.0;
         for threads in [1, 2] {
             let (d, wall, sim) = run(&scene, threads);
@@ -225,6 +230,9 @@ fn main() {
                 d.particle_heap_bytes() as f64 / all as f64,
             );
         }
+    }
+    if !only.is_empty() && !only.iter().any(|o| o == "sample") {
+        return;
     }
     let (ns, us) = sample_costs();
     println!();

@@ -129,8 +129,10 @@ impl CellGrid {
     #[inline(always)]
     fn cell_of(&self, p: Vec3) -> [usize; 3] {
         let f = (p - self.origin) * self.inv_cell;
-        // `as usize` saturates: negative and NaN go to 0, huge to usize::MAX.
-        let c = |v: f32, n: usize| (v.floor() as usize).min(n - 1);
+        // `as usize` truncates, which is floor for v ≥ 0, and saturates:
+        // negative and NaN go to 0 (the clamp), huge to usize::MAX. (No
+        // `floor`: without SSE4.1 it is a call into libm.)
+        let c = |v: f32, n: usize| (v as usize).min(n - 1);
         [
             c(f.x, self.n[0]),
             if self.two_d { 0 } else { c(f.y, self.n[1]) },
