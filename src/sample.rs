@@ -32,6 +32,56 @@ pub struct Sample {
 }
 
 impl Domain {
+    /// The wind at many world points: `result[i]` is [`Domain::sample`] of
+    /// `points[i]`. The points are queried in the order of the neighbour
+    /// grid's cells, so that consecutive queries share cached memory; errors
+    /// name the point (`positions[7][2] is NaN`) and come before any query.
+    pub fn sample_batch(&self, points: &[DVec3]) -> Result<Vec<Sample>> {
+        for (i, p) in points.iter().enumerate() {
+            for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
+                if !v.is_finite() {
+                    finite(&format!("positions[{i}][{k}]"), v)?;
+                }
+            }
+        }
+        let sim = self.sim_ref().ok_or_else(|| {
+            crate::error::Error::new(
+                crate::error::ErrorKind::NoTerrain,
+                "no heightmap has been loaded",
+            )
+        })?;
+        let grid = &sim.fluid.grid;
+        let mut order: Vec<(u32, u32)> = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let local = Vec3::new(
+                    (p.x - sim.anchor.x) as f32,
+                    if sim.two_d() {
+                        0.0
+                    } else {
+                        (p.y - sim.anchor.y) as f32
+                    },
+                    p.z as f32,
+                );
+                (grid.key_of(local), i as u32)
+            })
+            .collect();
+        order.sort_unstable();
+        let none = Sample {
+            wind: Vec3::ZERO,
+            density: 0.0,
+            turbulence: 0.0,
+            gradient: [0.0; 9],
+            source: Source::Global,
+        };
+        let mut out = vec![none; points.len()];
+        for (_, i) in order {
+            out[i as usize] = self.sample(points[i as usize])?;
+        }
+        Ok(out)
+    }
+
     /// The wind at a world point (x, y, z), m. In 2D, y is ignored (the slice
     /// through the domain centre).
     pub fn sample(&self, point: DVec3) -> Result<Sample> {

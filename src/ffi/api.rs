@@ -570,17 +570,11 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch(
         let p = unsafe { std::slice::from_raw_parts(positions, 3 * count) };
         // SAFETY: checked non-NULL; a live domain.
         let d = unsafe { &*d };
-        let mut samples = Vec::with_capacity(count);
-        for i in 0..count {
-            let s = d
-                .inner
-                .sample(DVec3::new(p[3 * i], p[3 * i + 1], p[3 * i + 2]));
-            samples.push(try_ffi!(s.map_err(|e| rename(
-                e,
-                "position[",
-                &format!("positions[{i}][")
-            ))));
-        }
+        let points: Vec<DVec3> = p
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect();
+        let samples = try_ffi!(d.inner.sample_batch(&points));
         // SAFETY: the caller provides `count` writable samples.
         let o = unsafe { std::slice::from_raw_parts_mut(out, count) };
         for (o, s) in o.iter_mut().zip(&samples) {

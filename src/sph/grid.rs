@@ -108,6 +108,15 @@ impl CellGrid {
         self.keys = keys;
     }
 
+    /// The cell key of a point (the order particles are sorted in).
+    #[inline]
+    pub fn key_of(&self, p: Vec3) -> u32 {
+        if self.start.is_empty() {
+            return 0;
+        }
+        self.key(self.cell_of(p))
+    }
+
     /// Heap memory held, bytes.
     pub fn heap_bytes(&self) -> usize {
         4 * (self.start.capacity() + self.keys.capacity() + self.counts.capacity())
