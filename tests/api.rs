@@ -176,3 +176,42 @@ fn step_keeps_pace_in_whole_substeps() {
     );
     assert!((s.sim_time_s - start.sim_time_s - 1.0).abs() < longest);
 }
+
+/// A batch gives each point what a single sample gives, whatever order the
+/// batch queries them in; a bad point is named and nothing is returned.
+#[test]
+fn batch_samples_equal_single_samples() {
+    let mut d = still(Dim::Three, 10);
+    d.set_global_wind(Vec3::new(6.0, -3.0, 0.0)).unwrap();
+    d.step(0.2).unwrap();
+    let c = d.center().unwrap();
+    let points: Vec<DVec3> = (0..400)
+        .map(|k| {
+            let t = k as f64;
+            DVec3::new(
+                c.x + 140.0 * (t * 0.37).sin(),
+                c.y + 140.0 * (t * 0.61).cos(),
+                -20.0 + (t * 7.3) % 260.0,
+            )
+        })
+        .collect();
+    let batch = d.sample_batch(&points).unwrap();
+    assert_eq!(batch.len(), points.len());
+    let mut sources = std::collections::HashSet::new();
+    for (p, b) in points.iter().zip(&batch) {
+        assert_eq!(*b, d.sample(*p).unwrap());
+        sources.insert(b.source as u32);
+    }
+    assert!(
+        sources.len() >= 3,
+        "the points reach several sources: {sources:?}"
+    );
+    let mut bad = points.clone();
+    bad[123].z = f64::NAN;
+    let e = d.sample_batch(&bad).unwrap_err();
+    assert!(
+        e.message.contains("positions[123][2] is NaN"),
+        "{}",
+        e.message
+    );
+}
