@@ -27,7 +27,8 @@ fn windsph_rate(half: f64) -> (u64, f64) {
     cfg.half_extent_y_m = half;
     cfg.threads = 2;
     let mut d = Domain::new(cfg).unwrap();
-    let flat = HeightField::new(vec![0.0; 4], 2, 2, 20_000.0, 20_000.0, -10_000.0, -10_000.0).unwrap();
+    let flat =
+        HeightField::new(vec![0.0; 4], 2, 2, 20_000.0, 20_000.0, -10_000.0, -10_000.0).unwrap();
     d.load_heightmap(flat).unwrap();
     d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
     for _ in 0..3 {
@@ -48,13 +49,22 @@ fn salva_rate(n: u64) -> (u64, f64, f64, f64) {
     let spacing = 20.0f32;
     let radius = spacing / 2.0;
     // Kernel radius = particle radius × smoothing factor × 2 = 2 × spacing.
-    let mut world = LiquidWorld::new(DFSPHSolver::<CubicSplineKernel, CubicSplineKernel>::new(), radius, 2.0, 1.0);
+    let mut world = LiquidWorld::new(
+        DFSPHSolver::<CubicSplineKernel, CubicSplineKernel>::new(),
+        radius,
+        2.0,
+        1.0,
+    );
     let side = (n as f64).cbrt().round() as usize;
     let mut pts = Vec::with_capacity(side * side * side);
     for i in 0..side {
         for j in 0..side {
             for k in 0..side {
-                pts.push(Vector::new(i as f32 * spacing, j as f32 * spacing, k as f32 * spacing));
+                pts.push(Vector::new(
+                    i as f32 * spacing,
+                    j as f32 * spacing,
+                    k as f32 * spacing,
+                ));
             }
         }
     }
@@ -75,7 +85,12 @@ fn salva_rate(n: u64) -> (u64, f64, f64, f64) {
     }
     let per_step = median(t);
     let substeps = median(sub);
-    (count, count as f64 * substeps / per_step, substeps, dt as f64 / per_step)
+    (
+        count,
+        count as f64 * substeps / per_step,
+        substeps,
+        dt as f64 / per_step,
+    )
 }
 
 fn main() {
@@ -96,5 +111,7 @@ fn main() {
 
 /// salva runs on rayon's global pool: two threads, as windsph.
 fn rayon_threads() {
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(2).build_global();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build_global();
 }
