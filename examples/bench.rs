@@ -194,9 +194,16 @@ fn sample_costs() -> (f64, f64) {
     (median(per_sample), median(per_force))
 }
 
+#[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let only: Vec<String> = std::env::args().skip(1).filter(|a| a != "quick").collect();
+    table(quick, &only);
+}
+
+/// Prints the tables; `quick` leaves out the 1M box, `only` filters scenes
+/// by name ("sample" keeps the sample costs).
+pub fn table(quick: bool, only: &[String]) {
     println!("| scene | solver | SPH particles | all particles | neighbours | threads | particle-steps/s | substep | real-time factor | bytes/particle |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for scene in scenes(quick) {
