@@ -70,6 +70,20 @@ pub(crate) struct Sim {
 }
 
 impl Sim {
+    /// A world point in the particles' frame (relative to the anchor
+    /// horizontally; in 2D on the slice, y = 0).
+    pub fn to_local(&self, p: DVec3) -> Vec3 {
+        Vec3::new(
+            (p.x - self.anchor.x) as f32,
+            if self.two_d() {
+                0.0
+            } else {
+                (p.y - self.anchor.y) as f32
+            },
+            p.z as f32,
+        )
+    }
+
     /// Domain centre in the local frame.
     pub fn center_local(&self) -> Vec2 {
         (self.center - self.anchor).as_vec2()
@@ -237,6 +251,11 @@ impl Sim {
     }
 }
 
+/// The error of a call that needs terrain before any was loaded.
+fn no_terrain() -> Error {
+    Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded")
+}
+
 /// Density of a frozen (ring or lid) particle at `agl` below a column top
 /// `top`: rest density, or hydrostatic with gravity.
 #[inline]
@@ -396,11 +415,7 @@ impl Domain {
     pub fn geo_to_local(&self, lat_deg: f64, lon_deg: f64, alt_m: f64) -> Result<DVec3> {
         crate::terrain::geo::check_lat_lon(lat_deg, lon_deg)?;
         finite("alt_m", alt_m)?;
-        let origin = self.geo.ok_or_else(|| {
-            Error::invalid(
-                "no geodetic origin: set one with set_geo_origin or load a geographic grid",
-            )
-        })?;
+        let origin = self.origin()?;
         let (x, y) = origin.to_local(lat_deg, lon_deg);
         Ok(DVec3::new(x, y, alt_m))
     }
@@ -415,11 +430,7 @@ impl Domain {
                 "({x}, {y}) is more than 1e7 m from the geodetic origin"
             )));
         }
-        let origin = self.geo.ok_or_else(|| {
-            Error::invalid(
-                "no geodetic origin: set one with set_geo_origin or load a geographic grid",
-            )
-        })?;
+        let origin = self.origin()?;
         Ok(origin.to_geo(x, y))
     }
 
@@ -456,10 +467,16 @@ impl Domain {
         self.sim.as_ref().map(|s| &s.terrain)
     }
 
-    fn sim(&self) -> Result<&Sim> {
-        self.sim
-            .as_ref()
-            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))
+    pub(crate) fn sim(&self) -> Result<&Sim> {
+        self.sim.as_ref().ok_or_else(no_terrain)
+    }
+
+    fn origin(&self) -> Result<GeoOrigin> {
+        self.geo.ok_or_else(|| {
+            Error::invalid(
+                "no geodetic origin: set one with set_geo_origin or load a geographic grid",
+            )
+        })
     }
 
     /// Bilinear terrain height at a world point, m.
@@ -524,10 +541,7 @@ impl Domain {
                 "center ({x}, {y}) is more than 1e8 m from the origin"
             )));
         }
-        let sim = self
-            .sim
-            .as_mut()
-            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        let sim = self.sim.as_mut().ok_or_else(no_terrain)?;
         self.pool.install(|| sim.move_center(DVec2::new(x, y)));
         Ok(())
     }
@@ -726,10 +740,7 @@ impl Domain {
     /// disturbed start, to test that the fluid settles.
     pub fn perturb(&mut self, amplitude_m: f64, seed: u64) -> Result<()> {
         finite("amplitude_m", amplitude_m)?;
-        let sim = self
-            .sim
-            .as_mut()
-            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        let sim = self.sim.as_mut().ok_or_else(no_terrain)?;
         if amplitude_m < 0.0 || amplitude_m > 0.5 * sim.region.dx as f64 {
             return Err(Error::invalid(format!(
                 "amplitude_m is {amplitude_m}; it must be within [0, half the particle spacing]"
@@ -768,10 +779,6 @@ impl Domain {
             sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
         });
         Ok(())
-    }
-
-    pub(crate) fn sim_ref(&self) -> Option<&Sim> {
-        self.sim.as_ref()
     }
 }
 

@@ -44,28 +44,12 @@ impl Domain {
                 }
             }
         }
-        let sim = self.sim_ref().ok_or_else(|| {
-            crate::error::Error::new(
-                crate::error::ErrorKind::NoTerrain,
-                "no heightmap has been loaded",
-            )
-        })?;
+        let sim = self.sim()?;
         let grid = &sim.fluid.grid;
         let mut order: Vec<(u32, u32)> = points
             .iter()
             .enumerate()
-            .map(|(i, p)| {
-                let local = Vec3::new(
-                    (p.x - sim.anchor.x) as f32,
-                    if sim.two_d() {
-                        0.0
-                    } else {
-                        (p.y - sim.anchor.y) as f32
-                    },
-                    p.z as f32,
-                );
-                (grid.key_of(local), i as u32)
-            })
+            .map(|(i, p)| (grid.key_of(sim.to_local(*p)), i as u32))
             .collect();
         order.sort_unstable();
         let none = Sample {
@@ -88,23 +72,9 @@ impl Domain {
         finite("position[0]", point.x)?;
         finite("position[1]", point.y)?;
         finite("position[2]", point.z)?;
-        let sim = self.sim_ref().ok_or_else(|| {
-            crate::error::Error::new(
-                crate::error::ErrorKind::NoTerrain,
-                "no heightmap has been loaded",
-            )
-        })?;
-        let two_d = sim.two_d();
-        let y = if two_d { sim.anchor.y } else { point.y };
-        let local = Vec3::new(
-            (point.x - sim.anchor.x) as f32,
-            if two_d {
-                0.0
-            } else {
-                (point.y - sim.anchor.y) as f32
-            },
-            point.z as f32,
-        );
+        let sim = self.sim()?;
+        let y = if sim.two_d() { sim.anchor.y } else { point.y };
+        let local = sim.to_local(point);
         let ground = sim.terrain.height(point.x, y);
         let rho0 = sim.params.rho0;
         let global = Sample {
