@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use glam::{DVec3, Vec3};
-use windsph::{Config, Dim, Domain, ErrorKind, Source};
+use windsph::{Config, Dim, Domain, ErrorKind, Set, Source};
 
 #[test]
 fn invalid_configuration_names_field_and_value() {
@@ -213,5 +213,68 @@ fn batch_samples_equal_single_samples() {
         e.message.contains("positions[123][2] is NaN"),
         "{}",
         e.message
+    );
+}
+
+/// Frame-sized moves of the centre skip the neighbour sort unless a particle
+/// wrapped: after each of many small moves (wraps among them) the grid still
+/// finds exactly the neighbours a brute-force search finds.
+#[test]
+fn small_moves_keep_the_neighbour_grid_exact() {
+    let mut d = still(Dim::Three, 8);
+    d.set_global_wind(Vec3::new(9.0, 4.0, 0.0)).unwrap();
+    d.step(0.1).unwrap();
+    let h = d.params().unwrap().kernels.h;
+    let brute = |d: &Domain| {
+        let (p, g) = (d.particles().unwrap(), d.ghosts().unwrap());
+        let (mut total, mut n) = (0usize, 0usize);
+        for i in 0..p.pos.len() {
+            if p.set[i] != Set::Sph {
+                continue;
+            }
+            n += 1;
+            let xi = p.pos[i];
+            total += p
+                .pos
+                .iter()
+                .filter(|&&xj| (xi - xj).length_squared() < h * h)
+                .count()
+                - 1;
+            total += g
+                .pos
+                .iter()
+                .filter(|&&xj| (xi - xj).length_squared() < h * h)
+                .count();
+        }
+        total as f64 / n as f64
+    };
+    let start = d.center().unwrap();
+    let mut jumped = 0;
+    for k in 1..=60 {
+        // 0.37 m a frame along a slant: the footprint edge crosses lattice
+        // columns every few dozen frames.
+        let before: Vec<f32> = d.particles().unwrap().pos.iter().map(|p| p.x).collect();
+        d.set_center(
+            start.x + 0.37 * k as f64 * 7.0,
+            start.y - 0.37 * k as f64 * 3.0,
+        )
+        .unwrap();
+        let after = d.particles().unwrap();
+        jumped += before
+            .iter()
+            .zip(after.pos)
+            .filter(|(a, b)| (**a - b.x).abs() > 1.0)
+            .count();
+        if k % 6 == 0 {
+            let (grid, exact) = (d.mean_neighbours(), brute(&d));
+            assert_eq!(
+                grid, exact,
+                "after move {k}: grid {grid}, brute force {exact}"
+            );
+        }
+    }
+    assert!(
+        jumped > 0,
+        "no particle wrapped: the test did not cross an edge"
     );
 }

@@ -484,13 +484,24 @@ fn a_whole_srtm_tile_prepares_only_the_neighbourhood() {
         after < 320.0 && (after - before).abs() < 25.0,
         "{before} -> {after}"
     );
-    let z = big.terrain_height(c.x + 20_000.0, c.y).unwrap();
+    // Each ghost's foot is on the new neighbourhood's surface, and the ghost
+    // below it.
     let g = big.ghosts().unwrap();
-    let highest = (0..g.pos.len())
-        .map(|i| g.world(i).z)
-        .fold(f64::MIN, f64::max);
-    assert!(
-        highest < z + 100.0 && highest > z - 200.0,
-        "ghosts at {highest}, ground {z}"
-    );
+    for i in 0..g.pos.len() {
+        let (p, foot) = (g.world(i), g.foot[i]);
+        let ground = big
+            .terrain_height(g.anchor.x + foot.x as f64, g.anchor.y + foot.y as f64)
+            .unwrap();
+        assert!(
+            (foot.z as f64 - ground).abs() < 0.05,
+            "ghost {i}: foot {} on ground {ground}",
+            foot.z
+        );
+        assert!(
+            p.z < foot.z as f64,
+            "ghost {i} at {} above its foot {}",
+            p.z,
+            foot.z
+        );
+    }
 }
