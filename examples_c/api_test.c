@@ -111,6 +111,32 @@ static void files_and_geo(void) {
   wsph_domain_destroy(d);
 }
 
+/* The DFSPH solver through the same calls: its substeps are bound by the
+ * wind (12 m/s), not the sound speed, so one second takes a few of them. */
+static void dfsph(void) {
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  WsphStats st;
+  WsphSample s;
+  const float wind[3] = {12.0f, 0.0f, 0.0f};
+  const float flat[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const double at[3] = {0.0, 0.0, 50.0};
+  wsph_config_default(&cfg);
+  cfg.solver = WSPH_SOLVER_DFSPH;
+  cfg.half_extent_x_m = 100.0;
+  cfg.half_extent_y_m = 100.0;
+  cfg.height_m = 100.0;
+  CHECK(wsph_domain_create(&cfg, &d) == WSPH_OK);
+  CHECK(wsph_domain_load_heightmap(d, flat, 2, 2, 10000.0, 10000.0, -5000.0, -5000.0) == WSPH_OK);
+  CHECK(wsph_domain_set_global_wind(d, wind) == WSPH_OK);
+  CHECK(wsph_domain_step(d, 1.0) == WSPH_OK);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.substeps_last > 0 && st.substeps_last < 10);
+  CHECK(wsph_domain_sample_wind(d, at, &s) == WSPH_OK && fabsf(s.wind_mps[0] - 12.0f) < 0.5f);
+  cfg.solver = 5;
+  EXPECT(wsph_domain_create(&cfg, &d), WSPH_ERR_INVALID_ARGUMENT, "solver is 5");
+  wsph_domain_destroy(d);
+}
+
 static WsphDomain *small_domain(void) {
   WsphConfig cfg;
   WsphDomain *d = NULL;
@@ -239,6 +265,7 @@ int main(void) {
   wsph_domain_destroy(NULL);
 
   presets();
+  dfsph();
   files_and_geo();
 
   if (failures) {

@@ -47,6 +47,12 @@
 // `WsphConfig.pressure_kernel`: the thesis's spiky gradient.
 #define WSPH_PRESSURE_SPIKY 1
 
+// `WsphConfig.solver`: weakly compressible SPH (default).
+#define WSPH_SOLVER_WCSPH 0
+
+// `WsphConfig.solver`: divergence-free SPH, substeps bound by the flow speed.
+#define WSPH_SOLVER_DFSPH 1
+
 // `WsphSample.source`: interpolated from the SPH region.
 #define WSPH_SOURCE_SPH 0
 
@@ -105,6 +111,12 @@ typedef struct WsphConfig {
   uint32_t ghost_layout;
   // WSPH_PRESSURE_POLY6 (default) or WSPH_PRESSURE_SPIKY.
   uint32_t pressure_kernel;
+  // WSPH_SOLVER_WCSPH (default) or WSPH_SOLVER_DFSPH.
+  uint32_t solver;
+  // DFSPH: most iterations of each solve per substep (default 100).
+  uint32_t max_solver_iterations;
+  // DFSPH: mean relative density error the pressure solve stops at (default 0.001).
+  double max_density_error;
 } WsphConfig;
 
 // A named set of accuracy settings, for `wsph_config_preset`.

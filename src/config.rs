@@ -66,6 +66,18 @@ pub enum PressureKernel {
     Spiky,
 }
 
+/// The SPH solver.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Solver {
+    /// Weakly compressible SPH (thesis 3.1): Tait equation of state, substeps
+    /// bound by the artificial sound speed (default).
+    Wcsph,
+    /// Divergence-free SPH (Bender and Koschier 2015): pressure from two
+    /// solves per step, one keeping the velocity field divergence-free and
+    /// one the density at rest; substeps bound by the flow speed.
+    Dfsph,
+}
+
 /// Optional physics; each one that is off costs nothing in the substep.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Flags(pub u32);
@@ -138,6 +150,14 @@ pub struct Config {
     pub wind_relaxation_s: f64,
     pub ghost_layout: GhostLayout,
     pub pressure_kernel: PressureKernel,
+    pub solver: Solver,
+    /// DFSPH: most iterations of each solve per substep (default 100); a
+    /// solve that reaches it goes on from where it got.
+    pub max_solver_iterations: u32,
+    /// DFSPH: mean relative density error the pressure solve stops at
+    /// (default 0.001); the divergence solve stops when the mean rate would
+    /// make that error within one substep.
+    pub max_density_error: f64,
 }
 
 impl Default for Config {
@@ -161,6 +181,9 @@ impl Default for Config {
             wind_relaxation_s: 60.0,
             ghost_layout: GhostLayout::Normal,
             pressure_kernel: PressureKernel::Poly6,
+            solver: Solver::Wcsph,
+            max_solver_iterations: 100,
+            max_density_error: 1.0e-3,
         }
     }
 }
@@ -281,6 +304,18 @@ impl Config {
             )));
         }
         positive("wind_relaxation_s", self.wind_relaxation_s)?;
+        if !(1..=10_000).contains(&self.max_solver_iterations) {
+            return Err(Error::invalid(format!(
+                "max_solver_iterations is {}; it must be within [1, 10000]",
+                self.max_solver_iterations
+            )));
+        }
+        let err = positive("max_density_error", self.max_density_error)?;
+        if err > 0.1 {
+            return Err(Error::invalid(format!(
+                "max_density_error is {err}; it must be within (0, 0.1]"
+            )));
+        }
         let n = self.particle_estimate();
         if n > MAX_PARTICLES as f64 {
             return Err(Error::invalid(format!(

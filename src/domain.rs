@@ -9,7 +9,7 @@
 //! spacings when the centre strays more than [`REBASE_DISTANCE_M`] from it.
 
 use crate::boundary::{frozen_velocity, ghost, Ghosts, LayoutSpec, Region};
-use crate::config::{Config, Dim};
+use crate::config::{Config, Dim, Solver};
 use crate::error::{finite, Error, ErrorKind, Result};
 use crate::sph::{Fluid, Params, Set};
 use crate::terrain::{Dem, GeoOrigin, HeightField, Placement};
@@ -67,6 +67,9 @@ pub(crate) struct Sim {
     pub travel: DVec2,
     /// The stable substep found by the last substep (before any), s.
     pub next_dt: f64,
+    /// DFSPH: corrections the divergence and the pressure solve took in the
+    /// last substep.
+    pub iterations: [u32; 2],
 }
 
 impl Sim {
@@ -132,9 +135,8 @@ impl Sim {
             .collect();
         let f = &mut self.fluid;
         f.density = rho;
-        f.resize_work();
-        let p = self.params;
-        self.next_dt = p.cfl as f64 * p.dx as f64 / (p.c as f64 + self.wind.length() as f64);
+        f.resize_work(self.params.solver);
+        self.next_dt = self.params.courant_dt(self.wind.length() as f64);
         self.relay_ghosts();
         self.fluid.sort(self.params.kernels.h, self.region.dim);
     }
@@ -454,6 +456,7 @@ impl Domain {
             layout: self.cfg.ghost_layout,
             travel: DVec2::ZERO,
             next_dt: 0.0,
+            iterations: [0; 2],
         };
         self.pool.install(|| sim.fill());
         self.sim = Some(sim);
@@ -513,6 +516,9 @@ impl Domain {
         if let Some(sim) = &mut self.sim {
             sim.wind = wind;
             sim.params.set_wind_speed(wind.truncate().length());
+            // A stronger wind shortens the stable substep at once (DFSPH's
+            // is bound by the flow speed).
+            sim.next_dt = sim.next_dt.min(sim.params.courant_dt(wind.length() as f64));
             let two_d = sim.two_d();
             let (terrain, anchor) = (&sim.terrain, sim.anchor);
             let f = &mut sim.fluid;
@@ -618,9 +624,10 @@ impl Domain {
 
     fn advance(&mut self, remaining: f64) -> Result<f64> {
         let sim = self.sim.as_mut().expect("checked by the caller");
-        let out = self
-            .pool
-            .install(|| crate::sph::solver::substep(sim, remaining));
+        let out = self.pool.install(|| match sim.params.solver {
+            Solver::Wcsph => crate::sph::solver::substep(sim, remaining),
+            Solver::Dfsph => crate::sph::dfsph::substep(sim, remaining),
+        });
         self.substeps_total += 1;
         self.sim_time += out.dt;
         if !out.finite {
@@ -678,6 +685,12 @@ impl Domain {
         self.sim
             .as_ref()
             .map_or(0, |s| s.fluid.heap_bytes() + s.ghosts.heap_bytes())
+    }
+
+    /// DFSPH: the corrections the divergence and the pressure solve took in
+    /// the last substep (zeros for WCSPH).
+    pub fn solver_iterations(&self) -> [u32; 2] {
+        self.sim.as_ref().map_or([0; 2], |s| s.iterations)
     }
 
     /// Mean number of neighbours (fluid and ghost, within the support

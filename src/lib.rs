@@ -44,7 +44,7 @@ pub mod sample;
 pub mod sph;
 pub mod terrain;
 
-pub use config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Wall};
+pub use config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver, Wall};
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};
 pub use glam;

@@ -132,6 +132,27 @@ fn create_checks_pointers_struct_size_and_fields() {
         "wall is 77",
     );
     let mut bad = c;
+    bad.solver = 9;
+    expect(
+        unsafe { wsph_domain_create(&bad, &mut out) },
+        WSPH_ERR_INVALID_ARGUMENT,
+        "solver is 9",
+    );
+    let mut bad = c;
+    bad.max_solver_iterations = 0;
+    expect(
+        unsafe { wsph_domain_create(&bad, &mut out) },
+        WSPH_ERR_INVALID_ARGUMENT,
+        "max_solver_iterations is 0",
+    );
+    let mut bad = c;
+    bad.max_density_error = 0.5;
+    expect(
+        unsafe { wsph_domain_create(&bad, &mut out) },
+        WSPH_ERR_INVALID_ARGUMENT,
+        "max_density_error is 0.5",
+    );
+    let mut bad = c;
     bad.dimensions = 4;
     expect(
         unsafe { wsph_domain_create(&bad, &mut out) },

@@ -3,7 +3,7 @@
 
 use super::error;
 use super::types::*;
-use crate::config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Wall};
+use crate::config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver, Wall};
 use crate::domain::{Domain, Stats};
 use crate::error::Error;
 use crate::sample::{Probe, Sample, Source};
@@ -85,6 +85,12 @@ fn c_config(c: &Config) -> WsphConfig {
             PressureKernel::Poly6 => WSPH_PRESSURE_POLY6,
             PressureKernel::Spiky => WSPH_PRESSURE_SPIKY,
         },
+        solver: match c.solver {
+            Solver::Wcsph => WSPH_SOLVER_WCSPH,
+            Solver::Dfsph => WSPH_SOLVER_DFSPH,
+        },
+        max_solver_iterations: c.max_solver_iterations,
+        max_density_error: c.max_density_error,
     }
 }
 
@@ -178,6 +184,14 @@ fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
             ("WSPH_PRESSURE_SPIKY", PressureKernel::Spiky),
         ],
     )?;
+    let solver = pick(
+        "solver",
+        c.solver,
+        &[
+            ("WSPH_SOLVER_WCSPH", Solver::Wcsph),
+            ("WSPH_SOLVER_DFSPH", Solver::Dfsph),
+        ],
+    )?;
     Ok(Config {
         dim,
         particle_spacing_m: c.particle_spacing_m,
@@ -197,6 +211,9 @@ fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
         wind_relaxation_s: c.wind_relaxation_s,
         ghost_layout,
         pressure_kernel,
+        solver,
+        max_solver_iterations: c.max_solver_iterations,
+        max_density_error: c.max_density_error,
     })
 }
 

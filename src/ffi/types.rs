@@ -59,6 +59,11 @@ pub const WSPH_PRESSURE_POLY6: u32 = 0;
 /// `WsphConfig.pressure_kernel`: the thesis's spiky gradient.
 pub const WSPH_PRESSURE_SPIKY: u32 = 1;
 
+/// `WsphConfig.solver`: weakly compressible SPH (default).
+pub const WSPH_SOLVER_WCSPH: u32 = 0;
+/// `WsphConfig.solver`: divergence-free SPH, substeps bound by the flow speed.
+pub const WSPH_SOLVER_DFSPH: u32 = 1;
+
 /// A named set of accuracy settings, for `wsph_config_preset`.
 pub type WsphPreset = u32;
 /// Coarser and cheaper: 30 m spacing.
@@ -124,6 +129,12 @@ pub struct WsphConfig {
     pub ghost_layout: u32,
     /// WSPH_PRESSURE_POLY6 (default) or WSPH_PRESSURE_SPIKY.
     pub pressure_kernel: u32,
+    /// WSPH_SOLVER_WCSPH (default) or WSPH_SOLVER_DFSPH.
+    pub solver: u32,
+    /// DFSPH: most iterations of each solve per substep (default 100).
+    pub max_solver_iterations: u32,
+    /// DFSPH: mean relative density error the pressure solve stops at (default 0.001).
+    pub max_density_error: f64,
 }
 
 /// The air at one point.

@@ -1,11 +1,12 @@
 //! The SPH fluid: kernels, neighbour grid, particle state (one struct of
 //! arrays) and the solver step.
 
+pub(crate) mod dfsph;
 pub mod grid;
 pub mod kernel;
 pub(crate) mod solver;
 
-use crate::config::{Config, Dim, Flags, PressureKernel};
+use crate::config::{Config, Dim, Flags, PressureKernel, Solver};
 use glam::Vec3;
 pub use grid::CellGrid;
 pub use kernel::Kernels;
@@ -52,6 +53,10 @@ pub struct Params {
     pub drive_rate: f32,
     pub cfl: f32,
     pub pressure_kernel: PressureKernel,
+    pub solver: Solver,
+    pub max_solver_iterations: u32,
+    /// DFSPH: mean relative density error the pressure solve stops at.
+    pub max_density_error: f32,
     max_wind: f32,
     alpha: f32,
     near_stiffness: f32,
@@ -85,6 +90,9 @@ impl Params {
             },
             cfl: cfg.cfl as f32,
             pressure_kernel: cfg.pressure_kernel,
+            solver: cfg.solver,
+            max_solver_iterations: cfg.max_solver_iterations,
+            max_density_error: cfg.max_density_error as f32,
             max_wind: cfg.max_wind_mps as f32,
             alpha: if cfg.flags.contains(Flags::VISCOSITY) {
                 cfg.viscosity_alpha as f32
@@ -109,6 +117,19 @@ impl Params {
         self.b = self.rho0 * self.c * self.c / GAMMA;
         self.nu = self.alpha * self.c * self.dx / 8.0;
         self.near_k = self.near_stiffness * self.c * self.c;
+    }
+
+    /// The stable substep for particles no faster than `speed`, before the
+    /// acceleration and viscosity limits: the Courant condition on the sound
+    /// speed (WCSPH) or on the flow speed alone (DFSPH).
+    pub fn courant_dt(&self, speed: f64) -> f64 {
+        let signal = match self.solver {
+            Solver::Wcsph => self.c as f64 + speed,
+            // A floor of 1% of the sound speed keeps still air from taking
+            // unbounded steps.
+            Solver::Dfsph => speed.max(0.01 * self.c as f64),
+        };
+        self.cfl as f64 * self.dx as f64 / signal
     }
 
     /// Tait equation of state (eq. 38).
@@ -172,6 +193,10 @@ pub struct Fluid {
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
+    /// DFSPH only (empty otherwise): the factor α_i (the inverse diagonal of
+    /// the pressure system) and the residual of its solve.
+    pub factor: Vec<f32>,
+    pub residual: Vec<f32>,
     pub grid: CellGrid,
     /// Scratch of deterministic reductions.
     pub partial_sums: Vec<(glam::DVec3, usize)>,
@@ -204,6 +229,8 @@ impl Fluid {
             + self.near.capacity() * 4
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
+            + self.factor.capacity() * 4
+            + self.residual.capacity() * 4
             + self.grid.heap_bytes()
             + self.partial_sums.capacity() * 32
             + self.perm.capacity() * 4
@@ -213,13 +240,16 @@ impl Fluid {
             + self.scratch_u.capacity() * 4
     }
 
-    /// Sizes the per-substep arrays.
-    pub fn resize_work(&mut self) {
+    /// Sizes the per-substep arrays (those of DFSPH only for DFSPH).
+    pub fn resize_work(&mut self, solver: Solver) {
         let n = self.len();
         self.pressure.resize(n, 0.0);
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);
         self.near_ground.resize(n, 1);
+        let m = if solver == Solver::Dfsph { n } else { 0 };
+        self.factor.resize(m, 0.0);
+        self.residual.resize(m, 0.0);
     }
 
     /// Rebuilds the neighbour grid and sorts the particles by cell.

@@ -1,4 +1,5 @@
-//! The WCSPH substep of thesis 3.1, as one recipe ([`substep`]).
+//! The WCSPH substep of thesis 3.1, as one recipe ([`substep`]), and the
+//! passes it shares with the DFSPH step ([`super::dfsph`]).
 //!
 //! Every pass gathers over neighbours per particle, in the fixed order of the
 //! sorted arrays, and every reduction runs in fixed-size chunks summed in
@@ -27,7 +28,7 @@ const CHUNK: usize = 4096;
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 1. Density: poly6 number density over fluid and ghosts (eqs. 39–40),
     //    and the near density of the anti-clustering term.
-    density(sim);
+    density::<false>(sim);
     // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
     pressure(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
@@ -36,12 +37,12 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 4. Forces: symmetric pressure (eq. 41), near pressure, viscosity
     //    (eq. 44), body forces; blended in as a particle enters the region.
     let drive = wind_drive(sim);
-    forces(sim, drive);
+    forces::<true>(sim, drive);
     // 5. Time step: sound speed (CFL), acceleration and viscosity limits.
     let (dt, stable) = stable_dt(sim, max_dt);
     sim.next_dt = stable;
     // 6. Integrate the SPH set (symplectic Euler), with swept terrain collision.
-    let mut finite = integrate(sim, dt as f32);
+    let mut finite = integrate(sim, dt as f32, true);
     // 7. Frozen sets move with the global wind at their stored height above ground.
     finite &= advect_frozen(sim, dt as f32);
     // 8. Set changes at the inflow threshold; wrap at the footprint's edge.
@@ -51,7 +52,11 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     Outcome { dt, finite }
 }
 
-fn density(sim: &mut Sim) {
+/// Density and near density of every SPH particle; with `FACTOR` (DFSPH)
+/// also the factor α_i = 1 / (|Σ_j V_j ∇W_ij|² + Σ_{j SPH} |V_j ∇W_ij|²)
+/// (Bender and Koschier 2017, eq. 9, with normalised density), where frozen
+/// particles and ghosts, which pressure does not move, enter the first sum only.
+pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
     let p = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
@@ -63,51 +68,86 @@ fn density(sim: &mut Sim) {
     // plane) exceeds the support radius plus one spacing of margin for
     // curvature has none within reach, and skips the ghost scan.
     let ghost_reach = k.h + p.dx;
+    let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
     let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
     let g = &sim.ghosts;
     g.used
         .par_iter()
         .for_each(|u| u.store(false, Ordering::Relaxed));
-    (&mut f.density, &mut f.near, &mut f.near_ground)
-        .into_par_iter()
-        .enumerate()
-        .for_each(|(i, (rho, near, close))| {
-            if set[i] != Set::Sph {
-                *near = 0.0;
-                return;
+    // (density, near density, close to the ground, factor) of SPH particle i.
+    let one = |i: usize| -> (f32, f32, u8, f32) {
+        let xi = pos[i];
+        let (mut d, mut dn) = (0.0f32, 0.0f32);
+        let (mut gsum, mut gsq) = (Vec3::ZERO, 0.0f32);
+        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+            d += k.poly6(r2);
+            if near_on && j != i && r2 < nk.h2 {
+                dn += nk.spiky(r2.sqrt());
             }
-            let xi = pos[i];
-            let (mut d, mut dn) = (0.0f32, 0.0f32);
-            grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
-                d += k.poly6(r2);
-                if near_on && j != i && r2 < nk.h2 {
-                    dn += nk.spiky(r2.sqrt());
+            if FACTOR {
+                let gj = k.poly6_grad(rij, r2) * vol;
+                gsum += gj;
+                if set[j] == Set::Sph {
+                    gsq += gj.length_squared();
+                }
+            }
+        });
+        d *= p.mass;
+        dn *= p.mass;
+        let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
+        let nz = ghost::surface_normal(terrain, wx, wy, two_d).z;
+        let gap = (xi.z as f64 - terrain.height(wx, wy)) * nz;
+        let close = gap < ghost_reach as f64;
+        if close {
+            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+                if !g.used[j].load(Ordering::Relaxed) {
+                    g.used[j].store(true, Ordering::Relaxed);
+                }
+                d += g.mass[j] * k.poly6(r2);
+                if near_on && r2 < nk.h2 {
+                    dn += g.mass[j] * nk.spiky(r2.sqrt());
+                }
+                if FACTOR {
+                    gsum += k.poly6_grad(rij, r2) * (g.mass[j] / p.rho0);
                 }
             });
-            d *= p.mass;
-            dn *= p.mass;
-            let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
-            let nz = ghost::surface_normal(terrain, wx, wy, two_d).z;
-            let gap = (xi.z as f64 - terrain.height(wx, wy)) * nz;
-            *close = u8::from(gap < ghost_reach as f64);
-            if *close == 1 {
-                g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, _, r2| {
-                    if !g.used[j].load(Ordering::Relaxed) {
-                        g.used[j].store(true, Ordering::Relaxed);
-                    }
-                    d += g.mass[j] * k.poly6(r2);
-                    if near_on && r2 < nk.h2 {
-                        dn += g.mass[j] * nk.spiky(r2.sqrt());
-                    }
-                });
-            }
-            *rho = d;
-            *near = dn;
-        });
+        }
+        let denom = gsum.length_squared() + gsq;
+        let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
+        (d, dn, u8::from(close), factor)
+    };
+    if FACTOR {
+        (
+            &mut f.density,
+            &mut f.near,
+            &mut f.near_ground,
+            &mut f.factor,
+        )
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(i, (rho, near, close, factor))| {
+                (*rho, *near, *close, *factor) = if set[i] == Set::Sph {
+                    one(i)
+                } else {
+                    (*rho, 0.0, 0, 0.0)
+                };
+            });
+    } else {
+        (&mut f.density, &mut f.near, &mut f.near_ground)
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(i, (rho, near, close))| {
+                if set[i] == Set::Sph {
+                    (*rho, *near, *close, _) = one(i);
+                } else {
+                    *near = 0.0;
+                }
+            });
+    }
 }
 
-fn pressure(sim: &mut Sim) {
+pub(super) fn pressure(sim: &mut Sim) {
     let p = sim.params;
     let top = sim.region.column_top();
     let f = &mut sim.fluid;
@@ -128,7 +168,7 @@ fn pressure(sim: &mut Sim) {
 
 /// The global wind force: a uniform acceleration that relaxes the mean
 /// horizontal SPH velocity towards the global wind.
-fn wind_drive(sim: &mut Sim) -> Vec3 {
+pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
     if sim.params.drive_rate == 0.0 {
         return Vec3::ZERO;
     }
@@ -150,7 +190,9 @@ fn wind_drive(sim: &mut Sim) -> Vec3 {
     Vec3::new(d.x, d.y, 0.0)
 }
 
-fn forces(sim: &mut Sim, drive: Vec3) {
+/// Accelerations of the SPH set: with `PRESSURE` (WCSPH) all of them, without
+/// (DFSPH, whose solves add pressure) the others only.
+pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
     let p: Params = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
@@ -187,7 +229,9 @@ fn forces(sim: &mut Sim, drive: Vec3) {
             }
             let r = r2.sqrt();
             let rj2 = rho[j] * rho[j];
-            ap += pressure_grad(&k, spiky, rij, r, r2) * (pi + pr[j] / rj2);
+            if PRESSURE {
+                ap += pressure_grad(&k, spiky, rij, r, r2) * (pi + pr[j] / rj2);
+            }
             if near_on && r < nk.h {
                 ap += nk.spiky_grad(rij, r) * (ni + near[j] / rj2);
             }
@@ -201,8 +245,10 @@ fn forces(sim: &mut Sim, drive: Vec3) {
             g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
                 let r = r2.sqrt();
                 let (mj, rj) = (g.mass[j], g.density[j]);
-                ap +=
-                    pressure_grad(&k, spiky, rij, r, r2) * (mj * (pi + g.pressure[j] / (rj * rj)));
+                if PRESSURE {
+                    ap += pressure_grad(&k, spiky, rij, r, r2)
+                        * (mj * (pi + g.pressure[j] / (rj * rj)));
+                }
                 if near_on && r < nk.h {
                     ap += nk.spiky_grad(rij, r) * (mj * ni);
                 }
@@ -229,7 +275,7 @@ fn pressure_grad(k: &Kernels, spiky: bool, rij: Vec3, r: f32, r2: f32) -> Vec3 {
 }
 
 /// The substep to take (at most `max_dt`) and the stable one.
-fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
+pub(super) fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
     let p = sim.params;
     let f = &sim.fluid;
     let (vmax2, amax2) = f
@@ -247,7 +293,7 @@ fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
         .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
     let dx = p.dx as f64;
     let vmax = (vmax2 as f64).sqrt().max(sim.wind.length() as f64);
-    let mut dt = p.cfl as f64 * dx / (p.c as f64 + vmax);
+    let mut dt = p.courant_dt(vmax);
     let amax = (amax2 as f64).sqrt();
     if amax > 0.0 {
         dt = dt.min(0.25 * (dx / amax).sqrt());
@@ -256,13 +302,15 @@ fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
         dt = dt.min(0.125 * dx * dx / p.nu as f64);
     }
     if !dt.is_finite() || dt <= 0.0 {
-        dt = p.cfl as f64 * dx / p.c as f64;
+        dt = p.courant_dt(0.0);
     }
     (dt.min(max_dt), dt)
 }
 
-/// Symplectic Euler for the SPH set, then swept collision with the terrain.
-fn integrate(sim: &mut Sim, dt: f32) -> bool {
+/// Symplectic Euler for the SPH set (`kick`: velocities from the
+/// accelerations first; DFSPH has updated them already), then swept
+/// collision with the terrain.
+pub(super) fn integrate(sim: &mut Sim, dt: f32, kick: bool) -> bool {
     let terrain = &sim.terrain;
     let anchor = sim.anchor;
     let eps = 0.002 * sim.params.dx;
@@ -276,7 +324,9 @@ fn integrate(sim: &mut Sim, dt: f32) -> bool {
             if set[i] != Set::Sph {
                 return true;
             }
-            *v += accel[i] * dt;
+            if kick {
+                *v += accel[i] * dt;
+            }
             if two_d {
                 v.y = 0.0;
             }
@@ -314,7 +364,7 @@ fn integrate(sim: &mut Sim, dt: f32) -> bool {
         .reduce(|| true, |a, b| a && b)
 }
 
-fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
+pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
     let terrain = &sim.terrain;
     let anchor = sim.anchor;
     let wind = sim.wind;

@@ -1,0 +1,201 @@
+//! The DFSPH step (Bender and Koschier 2015, 2017; the order of
+//! SPlisHSPlasH's `TimeStepDFSPH::step`), as one recipe ([`substep`]).
+//!
+//! Pressure is not an equation of state here but what two solves find: one
+//! corrects the velocities until the density rate vanishes (the velocity
+//! field is divergence-free), the other corrects the predicted velocities
+//! until the density they lead to is the rest density. Neither needs a sound
+//! speed, so the substep is bound by the flow speed, not the sound speed.
+//!
+//! Quantities are in normalised density ρ̂ = ρ/ρ0 and rest volumes V = m/ρ0.
+//! A solve iterates, for every SPH particle i,
+//!
+//! - the error e_i: the density rate Σ_j V_j (v_i − v_j)·∇W_ij (divergence),
+//!   or ρ̂_i + Δt·rate − 1 (pressure);
+//! - s_i = e_i α_i (divergence) or e_i α_i / Δt (pressure), the pressure
+//!   over density squared times Δt;
+//! - the correction Δv_i = −Σ_j V_j (s_i + s_j) ∇W_ij,
+//!
+//! until the mean |e| is below the tolerance. Frozen particles (ring and lid)
+//! and ghosts are boundaries: pressure does not move them, they move with
+//! their own velocity (ghosts are at rest), and s_j = 0, like the rest
+//! pressure the weakly compressible solver gives them. Every pass gathers per
+//! particle and the mean is a fixed-chunk sum, so the result does not depend
+//! on the number of threads.
+
+use crate::domain::Sim;
+use crate::sph::solver::{self, chunked_sum, Outcome};
+use crate::sph::Set;
+use glam::{DVec3, Vec2, Vec3};
+use rayon::prelude::*;
+
+/// Jacobi relaxation ω. The diagonal underestimates the system's largest
+/// eigenvalues: on the pine scene the first pressure solve diverged at
+/// ω = 1 (its error grew 2.5× per iteration), and at ω = 0.5 a solve
+/// diverged locally after 6 s; at 0.3 it ran 30 s.
+const RELAXATION: f32 = 0.3;
+
+/// What a solve drives to zero.
+#[derive(Clone, Copy)]
+enum Solve {
+    /// The density rate.
+    Divergence,
+    /// The density error after a substep of this length, s.
+    Density(f32),
+}
+
+/// One substep of at most `max_dt`.
+pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
+    let tolerance = sim.params.max_density_error as f64;
+    // 1. Density, near density and the factors α_i, over fluid and ghosts.
+    solver::density::<true>(sim);
+    solver::pressure(sim);
+    // 2. Ghosts: velocity and density from their mirrored interpolation points.
+    sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
+    // 3. Divergence solve: the density rate that would make the tolerated
+    //    error within one substep.
+    sim.iterations[0] = solve(sim, Solve::Divergence, tolerance / sim.next_dt);
+    // 4. Accelerations other than pressure: near pressure, viscosity, body forces.
+    let drive = solver::wind_drive(sim);
+    solver::forces::<false>(sim, drive);
+    // 5. Time step: Courant on the flow speed, acceleration and viscosity limits.
+    let (dt, stable) = solver::stable_dt(sim, max_dt);
+    sim.next_dt = stable;
+    // 6. Predicted velocities.
+    kick(sim, dt as f32);
+    // 7. Pressure solve: the density the predicted velocities lead to.
+    sim.iterations[1] = solve(sim, Solve::Density(dt as f32), tolerance);
+    // 8. Positions from the corrected velocities, with swept terrain collision.
+    let mut finite = solver::integrate(sim, dt as f32, false);
+    // 9. Frozen sets move with the global wind at their stored height above ground.
+    finite &= solver::advect_frozen(sim, dt as f32);
+    // 10. Set changes at the inflow threshold; wrap at the footprint's edge.
+    sim.exchange_sets();
+    // 11. Sort by cell and rebuild the neighbour grid for the new positions.
+    sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
+    Outcome { dt, finite }
+}
+
+/// Relaxed Jacobi on A s = r (A = Gᵀ B G: G the pressure gradient, B the
+/// blend weights, Gᵀ the density rate), with the diagonal 1/α: each
+/// iteration sets s = ω α r and corrects the velocities by −B G s, until the
+/// mean |residual|, as a density error, is at most `tolerance`. Returns the
+/// number of corrections.
+fn solve(sim: &mut Sim, what: Solve, tolerance: f64) -> u32 {
+    // The residual is a density rate; times this, a density error.
+    let unit = match what {
+        Solve::Divergence => 1.0,
+        Solve::Density(dt) => dt as f64,
+    };
+    let most = sim.params.max_solver_iterations;
+    let mut n = 0;
+    loop {
+        residual(sim, what);
+        let err = mean_abs_residual(sim) * unit;
+        if err.is_nan() || err <= tolerance || n >= most {
+            return n;
+        }
+        let f = &mut sim.fluid;
+        let (r, a) = (&f.residual, &f.factor);
+        f.pressure
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, s)| *s = RELAXATION * a[i] * r[i]);
+        correct(sim);
+        n += 1;
+    }
+}
+
+/// Mean |residual| over the SPH set.
+fn mean_abs_residual(sim: &mut Sim) -> f64 {
+    let f = &mut sim.fluid;
+    let mut parts = std::mem::take(&mut f.partial_sums);
+    let (set, r) = (&f.set, &f.residual);
+    let (sum, n) = chunked_sum(f.len(), &mut parts, |i| {
+        if set[i] == Set::Sph {
+            (DVec3::new(r[i].abs() as f64, 0.0, 0.0), 1)
+        } else {
+            (DVec3::ZERO, 0)
+        }
+    });
+    f.partial_sums = parts;
+    sum.x / n.max(1) as f64
+}
+
+fn kick(sim: &mut Sim, dt: f32) {
+    let two_d = sim.two_d();
+    let f = &mut sim.fluid;
+    let (set, accel) = (&f.set, &f.accel);
+    f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
+        if set[i] == Set::Sph {
+            *v += accel[i] * dt;
+            if two_d {
+                v.y = 0.0;
+            }
+        }
+    });
+}
+
+/// The right-hand side: each SPH particle's density rate Σ_j V_j (v_i −
+/// v_j)·∇W_ij (divergence), plus (ρ̂_i − 1)/Δt (pressure); 0 elsewhere.
+fn residual(sim: &mut Sim, what: Solve) {
+    let p = sim.params;
+    let k = p.kernels;
+    let vol = p.mass / p.rho0;
+    let f = &mut sim.fluid;
+    let (pos, vel, set, rho, close, grid) =
+        (&f.pos, &f.vel, &f.set, &f.density, &f.near_ground, &f.grid);
+    let g = &sim.ghosts;
+    f.residual.par_iter_mut().enumerate().for_each(|(i, r)| {
+        if set[i] != Set::Sph {
+            *r = 0.0;
+            return;
+        }
+        let (xi, vi) = (pos[i], vel[i]);
+        let mut rate = 0.0f32;
+        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+            rate += (vi - vel[j]).dot(k.poly6_grad(rij, r2));
+        });
+        rate *= vol;
+        if close[i] == 1 {
+            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+                rate += vi.dot(k.poly6_grad(rij, r2)) * (g.mass[j] / p.rho0);
+            });
+        }
+        *r = match what {
+            Solve::Divergence => rate,
+            Solve::Density(dt) => rate + (rho[i] / p.rho0 - 1.0) / dt,
+        };
+    });
+}
+
+/// Δv_i = −B_i G s_i, G s_i = Σ_j V_j (s_i + s_j) ∇W_ij, with s_j = 0 for
+/// boundaries; B_i weights every SPH force as the particle enters the region.
+fn correct(sim: &mut Sim) {
+    let p = sim.params;
+    let k = p.kernels;
+    let vol = p.mass / p.rho0;
+    let c = sim.center_local();
+    let region = sim.region;
+    let phase = region.phase(sim.travel);
+    let f = &mut sim.fluid;
+    let (pos, set, s, close, grid) = (&f.pos, &f.set, &f.pressure, &f.near_ground, &f.grid);
+    let g = &sim.ghosts;
+    f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
+        if set[i] != Set::Sph {
+            return;
+        }
+        let (xi, si) = (pos[i], s[i]);
+        let mut gs = Vec3::ZERO;
+        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+            gs += k.poly6_grad(rij, r2) * (si + s[j]);
+        });
+        gs *= vol;
+        if close[i] == 1 {
+            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+                gs += k.poly6_grad(rij, r2) * (si * g.mass[j] / p.rho0);
+            });
+        }
+        *v -= gs * region.blend(Vec2::new(xi.x, xi.y) - c, phase);
+    });
+}
