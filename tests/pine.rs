@@ -2,30 +2,20 @@
 //! 12 m/s from 315° (straight across the ridge), region 1500 m x 1500 m x
 //! 300 m at 20 m spacing, centred on the crest at 36.652° N, 84.166° W.
 
-use windsph::glam::{DVec3, Vec3};
-use windsph::{Config, Domain, Source};
+mod common;
+
+use common::*;
+use windsph::Config;
 
 #[test]
 fn pine_scene_lift_windward_sink_lee() {
     let mut cfg = Config::default();
-    cfg.half_extent_x_m = 750.0;
-    cfg.half_extent_y_m = 750.0;
     cfg.height_m = 300.0;
     // The scene's strongest wind is the crest speed-up of 12 m/s: 15 m/s
     // keeps the Mach number near 0.1 at half the substeps of the default.
     cfg.max_wind_mps = 15.0;
-    let mut d = Domain::new(cfg).unwrap();
-    d.load_heightmap_file(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/data/jacksboro_fault_dem.asc"
-    ))
-    .unwrap();
-    let crest = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
-    d.set_center(crest.x, crest.y).unwrap();
+    let (mut d, crest, toward) = pine(cfg);
     let u = 12.0f32;
-    // From 315°: toward the south-east.
-    let toward = Vec3::new(1.0, -1.0, 0.0).normalize();
-    d.set_global_wind(toward * u).unwrap();
     let mass = d.stats().total_mass_kg;
     d.step(10.0).unwrap();
     let s = d.stats();
@@ -37,19 +27,7 @@ fn pine_scene_lift_windward_sink_lee() {
     );
 
     // Vertical wind 50 m above ground, along the line across the ridge.
-    let at = |along_wind: f64| {
-        let p = DVec3::new(
-            crest.x + along_wind * toward.x as f64,
-            crest.y + along_wind * toward.y as f64,
-            0.0,
-        );
-        let g = d.terrain_height(p.x, p.y).unwrap();
-        let (x1, y1) = (p.x + toward.x as f64, p.y + toward.y as f64);
-        let slope = d.terrain_height(x1, y1).unwrap() - g; // rise per metre downwind
-        let s = d.sample(DVec3::new(p.x, p.y, g + 50.0)).unwrap();
-        assert_eq!(s.source, Source::Sph);
-        (s.wind, slope)
-    };
+    let at = |along_wind: f64| pine_wind(&d, crest, toward, along_wind);
     // The windward slope rises by about 0.36 toward the crest: air that
     // follows it rises at U·slope at the surface; 50 m up, with the decay of
     // a ridge some 500 m wide, at least half of that.

@@ -1,8 +1,8 @@
-//! Reference scenes of docs/DESIGN (ridge2d, ridge3d, still) for the tests.
+//! Reference scenes of docs/DESIGN (ridge2d, ridge3d, still, pine) for the tests.
 #![allow(dead_code)]
 
-use glam::Vec3;
-use windsph::{Config, Dim, Domain, HeightField, Set};
+use glam::{DVec3, Vec3};
+use windsph::{Config, Dim, Domain, HeightField, Set, Source};
 
 /// Gaussian ridge h(x) = 150·exp(−(x/300)²) m.
 pub fn ridge_height(x: f64) -> f64 {
@@ -95,4 +95,54 @@ pub fn min_clearance(d: &Domain) -> f64 {
             )
         })
         .fold(f64::MAX, f64::min)
+}
+
+/// Every particle's position and velocity as bits, by id: for comparisons
+/// to the bit.
+pub fn state_bits(d: &Domain) -> Vec<(u32, [u32; 6])> {
+    let p = d.particles().unwrap();
+    let mut out: Vec<(u32, [u32; 6])> = (0..p.pos.len())
+        .map(|i| {
+            let (x, v) = (p.pos[i], p.vel[i]);
+            (p.id[i], [x.x, x.y, x.z, v.x, v.y, v.z].map(f32::to_bits))
+        })
+        .collect();
+    out.sort_unstable_by_key(|e| e.0);
+    out
+}
+
+/// The `pine` scene on the bundled DEM (`cfg` with its region set to
+/// 1500 m × 1500 m): centred on the crest at 36.652° N, 84.166° W, wind
+/// 12 m/s from 315°. Returns the domain, the crest (local) and the unit
+/// vector the wind blows toward.
+pub fn pine(mut cfg: Config) -> (Domain, DVec3, Vec3) {
+    cfg.half_extent_x_m = 750.0;
+    cfg.half_extent_y_m = 750.0;
+    let mut d = Domain::new(cfg).unwrap();
+    d.load_heightmap_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/jacksboro_fault_dem.asc"
+    ))
+    .unwrap();
+    let crest = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
+    d.set_center(crest.x, crest.y).unwrap();
+    let toward = Vec3::new(1.0, -1.0, 0.0).normalize();
+    d.set_global_wind(toward * 12.0).unwrap();
+    (d, crest, toward)
+}
+
+/// The wind 50 m above ground at `along_wind` metres downwind of the crest
+/// on `pine`, and the terrain's rise per metre downwind there.
+pub fn pine_wind(d: &Domain, crest: DVec3, toward: Vec3, along_wind: f64) -> (Vec3, f64) {
+    let p = DVec3::new(
+        crest.x + along_wind * toward.x as f64,
+        crest.y + along_wind * toward.y as f64,
+        0.0,
+    );
+    let g = d.terrain_height(p.x, p.y).unwrap();
+    let (x1, y1) = (p.x + toward.x as f64, p.y + toward.y as f64);
+    let slope = d.terrain_height(x1, y1).unwrap() - g;
+    let s = d.sample(DVec3::new(p.x, p.y, g + 50.0)).unwrap();
+    assert_eq!(s.source, Source::Sph);
+    (s.wind, slope)
 }
