@@ -11,7 +11,7 @@
 use std::time::Instant;
 use windsph::ffi::*;
 use windsph::glam::Vec3;
-use windsph::{Config, Domain, HeightField};
+use windsph::{Config, Domain, HeightField, Solver};
 
 const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
 
@@ -85,13 +85,20 @@ fn scenes(quick: bool) -> Vec<Scene> {
 }
 
 /// Median wall time and simulated time of one substep.
-fn run(scene: &Scene, threads: u32) -> (Domain, f64, f64) {
+fn run(scene: &Scene, solver: Solver, threads: u32) -> (Domain, f64, f64) {
     let mut cfg = scene.cfg.clone();
     cfg.threads = threads;
+    cfg.solver = solver;
     let mut d = Domain::new(cfg).unwrap();
     (scene.load)(&mut d);
     d.set_global_wind(scene.wind).unwrap();
-    for _ in 0..3 {
+    // DFSPH's iterations depend on the flow: let it develop for a few
+    // seconds first (WCSPH's cost per substep does not).
+    let warm_up = match solver {
+        Solver::Wcsph => 3,
+        Solver::Dfsph => 10,
+    };
+    for _ in 0..warm_up {
         d.substep(1.0).unwrap();
     }
     let n = if d.stats().sph_particles > 500_000 {
@@ -210,32 +217,42 @@ pub fn table(quick: bool, only: &[String]) {
         if !only.is_empty() && !only.iter().any(|o| scene.name.contains(o.as_str())) {
             continue;
         }
-        let mut one = 0.0;
-        for threads in [1, 2] {
-            let (d, wall, sim) = run(&scene, threads);
-            let s = d.stats();
-            let all = s.sph_particles + s.inflow_particles + s.lid_particles + s.ghost_particles;
-            let rate = s.sph_particles as f64 / wall;
-            if threads == 1 {
-                one = rate;
+        for solver in [Solver::Wcsph, Solver::Dfsph] {
+            let mut one = 0.0;
+            for threads in [1, 2] {
+                let (d, wall, sim) = run(&scene, solver, threads);
+                let s = d.stats();
+                let all =
+                    s.sph_particles + s.inflow_particles + s.lid_particles + s.ghost_particles;
+                let rate = s.sph_particles as f64 / wall;
+                if threads == 1 {
+                    one = rate;
+                }
+                let name = match solver {
+                    Solver::Wcsph => "WCSPH".to_string(),
+                    Solver::Dfsph => {
+                        let [div, pr] = d.solver_iterations();
+                        format!("DFSPH ({div}+{pr} it.)")
+                    }
+                };
+                println!(
+                    "| {} | {name} | {} | {} | {:.1} | {} | {:.2} M{} | {:.1} ms | {:.2} | {:.0} |",
+                    scene.name,
+                    s.sph_particles,
+                    all,
+                    d.mean_neighbours(),
+                    threads,
+                    rate / 1e6,
+                    if threads == 2 {
+                        format!(" ({:.2}x)", rate / one)
+                    } else {
+                        String::new()
+                    },
+                    wall * 1e3,
+                    sim / wall,
+                    d.particle_heap_bytes() as f64 / all as f64,
+                );
             }
-            println!(
-                "| {} | WCSPH | {} | {} | {:.1} | {} | {:.2} M{} | {:.1} ms | {:.2} | {:.0} |",
-                scene.name,
-                s.sph_particles,
-                all,
-                d.mean_neighbours(),
-                threads,
-                rate / 1e6,
-                if threads == 2 {
-                    format!(" ({:.2}x)", rate / one)
-                } else {
-                    String::new()
-                },
-                wall * 1e3,
-                sim / wall,
-                d.particle_heap_bytes() as f64 / all as f64,
-            );
         }
     }
     if !only.is_empty() && !only.iter().any(|o| o == "sample") {
