@@ -143,8 +143,8 @@ fn residual(sim: &mut Sim, what: Solve) {
     let k = p.kernels;
     let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
-    let (pos, vel, set, rho, close, grid) =
-        (&f.pos, &f.vel, &f.set, &f.density, &f.near_ground, &f.grid);
+    let (pos, vel, set, rho, close) = (&f.pos, &f.vel, &f.set, &f.density, &f.near_ground);
+    let (grid, nbrs) = (&f.grid, &f.neighbours);
     let g = &sim.ghosts;
     f.residual.par_iter_mut().enumerate().for_each(|(i, r)| {
         if set[i] != Set::Sph {
@@ -153,7 +153,7 @@ fn residual(sim: &mut Sim, what: Solve) {
         }
         let (xi, vi) = (pos[i], vel[i]);
         let mut rate = 0.0f32;
-        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+        grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
             rate += (vi - vel[j]).dot(k.poly6_grad(rij, r2));
         });
         rate *= vol;
@@ -179,7 +179,8 @@ fn correct(sim: &mut Sim) {
     let region = sim.region;
     let phase = region.phase(sim.travel);
     let f = &mut sim.fluid;
-    let (pos, set, s, close, grid) = (&f.pos, &f.set, &f.pressure, &f.near_ground, &f.grid);
+    let (pos, set, s, close) = (&f.pos, &f.set, &f.pressure, &f.near_ground);
+    let (grid, nbrs) = (&f.grid, &f.neighbours);
     let g = &sim.ghosts;
     f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
         if set[i] != Set::Sph {
@@ -187,7 +188,7 @@ fn correct(sim: &mut Sim) {
         }
         let (xi, si) = (pos[i], s[i]);
         let mut gs = Vec3::ZERO;
-        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+        grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
             gs += k.poly6_grad(rij, r2) * (si + s[j]);
         });
         gs *= vol;

@@ -207,6 +207,106 @@ impl CellGrid {
     }
 }
 
+/// Which candidates of one query lie within the radius, in the order the
+/// query scans them: bit k for the k-th candidate, for up to
+/// [`NeighbourMask::CAPACITY`] candidates. A solver that runs many passes
+/// over the same neighbours keeps one per particle and skips the distance
+/// tests of the candidates outside (about three in four).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NeighbourMask([u64; 3]);
+
+impl NeighbourMask {
+    /// Candidates one mask holds; the top bit marks a query with more.
+    pub const CAPACITY: usize = 191;
+    const OVERFLOW: u64 = 1 << 63;
+
+    fn overflowed(&self) -> bool {
+        self.0[2] & Self::OVERFLOW != 0
+    }
+}
+
+impl CellGrid {
+    /// [`CellGrid::for_each_neighbour`], also writing the query's mask.
+    #[inline(always)]
+    pub fn for_each_neighbour_masked(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        mask: &mut NeighbourMask,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
+        *mask = NeighbourMask::default();
+        let gap = (self.origin - xi).max(xi - self.upper).max(Vec3::ZERO);
+        if gap.length_squared() >= radius2 {
+            return;
+        }
+        let mut k = 0usize;
+        self.for_each_range(xi, |range| {
+            let start = range.start;
+            for (o, pj) in pos[range].iter().enumerate() {
+                let rij = xi - *pj;
+                let r2 = rij.length_squared();
+                if r2 < radius2 {
+                    if k < NeighbourMask::CAPACITY {
+                        mask.0[k / 64] |= 1 << (k % 64);
+                    }
+                    f(start + o, rij, r2);
+                }
+                k += 1;
+            }
+        });
+        if k > NeighbourMask::CAPACITY {
+            mask.0[2] |= NeighbourMask::OVERFLOW;
+        }
+    }
+
+    /// Calls `f(j, xi − xj, r²)` for the neighbours `mask` marks, in the
+    /// order of [`CellGrid::for_each_neighbour`]; scans like it when the
+    /// query had more candidates than a mask holds. The grid and `pos`
+    /// must be those the mask was written with.
+    #[inline(always)]
+    pub fn for_each_in_mask(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        mask: &NeighbourMask,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
+        if mask.overflowed() {
+            return self.for_each_neighbour(pos, xi, radius2, f);
+        }
+        if mask.0 == [0; 3] {
+            return;
+        }
+        // The scanned ranges, as (first particle, first candidate ordinal).
+        let mut ranges = [(0u32, 0u32); (2 * REACH + 1) * (2 * REACH + 1) + 1];
+        let mut n = 0;
+        let mut k = 0u32;
+        self.for_each_range(xi, |range| {
+            ranges[n] = (range.start as u32, k);
+            k += range.len() as u32;
+            n += 1;
+        });
+        ranges[n] = (0, u32::MAX);
+        let mut r = 0;
+        for (w, &word) in mask.0.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let b = (w * 64) as u32 + bits.trailing_zeros();
+                bits &= bits - 1;
+                while ranges[r + 1].1 <= b {
+                    r += 1;
+                }
+                let j = (ranges[r].0 + (b - ranges[r].1)) as usize;
+                let rij = xi - pos[j];
+                f(j, rij, rij.length_squared());
+            }
+        }
+    }
+}
+
 /// Reorders `data` so that data\[k\] = old\[perm\[k\]\], using `scratch` (no
 /// allocation once the scratch buffer has grown to size).
 pub fn permute<T: Copy + Send + Sync>(data: &mut Vec<T>, perm: &[u32], scratch: &mut Vec<T>) {

@@ -8,7 +8,7 @@ pub(crate) mod solver;
 
 use crate::config::{Config, Dim, Flags, PressureKernel, Solver};
 use glam::Vec3;
-pub use grid::CellGrid;
+pub use grid::{CellGrid, NeighbourMask};
 pub use kernel::Kernels;
 
 /// Which set a fluid particle belongs to.
@@ -197,6 +197,9 @@ pub struct Fluid {
     /// the pressure system) and the residual of its solve.
     pub factor: Vec<f32>,
     pub residual: Vec<f32>,
+    /// DFSPH only: each SPH particle's fluid neighbours, written by the
+    /// density pass and read by the force pass and every pass of the solves.
+    pub neighbours: Vec<NeighbourMask>,
     pub grid: CellGrid,
     /// Scratch of deterministic reductions.
     pub partial_sums: Vec<(glam::DVec3, usize)>,
@@ -231,6 +234,7 @@ impl Fluid {
             + self.near_ground.capacity()
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
+            + self.neighbours.capacity() * std::mem::size_of::<NeighbourMask>()
             + self.grid.heap_bytes()
             + self.partial_sums.capacity() * 32
             + self.perm.capacity() * 4
@@ -250,6 +254,7 @@ impl Fluid {
         let m = if solver == Solver::Dfsph { n } else { 0 };
         self.factor.resize(m, 0.0);
         self.residual.resize(m, 0.0);
+        self.neighbours.resize(m, NeighbourMask::default());
     }
 
     /// Rebuilds the neighbour grid and sorts the particles by cell.

@@ -8,7 +8,7 @@
 use crate::boundary::{frozen_velocity, ghost};
 use crate::config::PressureKernel;
 use crate::domain::Sim;
-use crate::sph::{Kernels, Params, Set};
+use crate::sph::{Kernels, NeighbourMask, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
@@ -75,12 +75,14 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
     g.used
         .par_iter()
         .for_each(|u| u.store(false, Ordering::Relaxed));
-    // (density, near density, close to the ground, factor) of SPH particle i.
-    let one = |i: usize| -> (f32, f32, u8, f32) {
+    // (density, near density, close to the ground, factor, neighbours) of
+    // SPH particle i.
+    let one = |i: usize| -> (f32, f32, u8, f32, NeighbourMask) {
         let xi = pos[i];
         let (mut d, mut dn) = (0.0f32, 0.0f32);
         let (mut gsum, mut gsq) = (Vec3::ZERO, 0.0f32);
-        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+        let mut mask = NeighbourMask::default();
+        let each = |j: usize, rij: Vec3, r2: f32| {
             d += k.poly6(r2);
             if near_on && j != i && r2 < nk.h2 {
                 dn += nk.spiky(r2.sqrt());
@@ -92,7 +94,12 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
                     gsq += gj.length_squared();
                 }
             }
-        });
+        };
+        if FACTOR {
+            grid.for_each_neighbour_masked(pos, xi, k.h2, &mut mask, each);
+        } else {
+            grid.for_each_neighbour(pos, xi, k.h2, each);
+        }
         d *= p.mass;
         dn *= p.mass;
         let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
@@ -115,7 +122,7 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
         }
         let denom = gsum.length_squared() + gsq;
         let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
-        (d, dn, u8::from(close), factor)
+        (d, dn, u8::from(close), factor, mask)
     };
     if FACTOR {
         (
@@ -123,14 +130,15 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
             &mut f.near,
             &mut f.near_ground,
             &mut f.factor,
+            &mut f.neighbours,
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, (rho, near, close, factor))| {
-                (*rho, *near, *close, *factor) = if set[i] == Set::Sph {
+            .for_each(|(i, (rho, near, close, factor, mask))| {
+                (*rho, *near, *close, *factor, *mask) = if set[i] == Set::Sph {
                     one(i)
                 } else {
-                    (*rho, 0.0, 0, 0.0)
+                    (*rho, 0.0, 0, 0.0, NeighbourMask::default())
                 };
             });
     } else {
@@ -139,7 +147,7 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
             .enumerate()
             .for_each(|(i, (rho, near, close))| {
                 if set[i] == Set::Sph {
-                    (*rho, *near, *close, _) = one(i);
+                    (*rho, *near, *close, _, _) = one(i);
                 } else {
                     *near = 0.0;
                 }
@@ -211,6 +219,7 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         &f.near,
         &f.grid,
     );
+    let nbrs = &f.neighbours;
     let phase = region.phase(sim.travel);
     let close = &f.near_ground;
     let g = &sim.ghosts;
@@ -223,7 +232,7 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         let pi = pr[i] / (ri * ri);
         let ni = near[i] / (ri * ri);
         let (mut ap, mut av) = (Vec3::ZERO, Vec3::ZERO);
-        grid.for_each_neighbour(pos, xi, k.h2, |j, rij, r2| {
+        let each = |j: usize, rij: Vec3, r2: f32| {
             if j == i {
                 return;
             }
@@ -238,7 +247,14 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
             if visc_on {
                 av += (vel[j] - vi) * (k.visc_laplacian(r) / rho[j]);
             }
-        });
+        };
+        // DFSPH's density pass leaves the neighbours marked; WCSPH scans
+        // (marking them cost what reading them saved: 59–67 against
+        // 62–63 ms for a `pine` substep on two threads).
+        match nbrs.get(i) {
+            Some(mask) => grid.for_each_in_mask(pos, xi, k.h2, mask, each),
+            None => grid.for_each_neighbour(pos, xi, k.h2, each),
+        }
         ap *= p.mass;
         av *= p.mass;
         if close[i] == 1 {
