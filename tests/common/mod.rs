@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use glam::{DVec3, Vec3};
-use windsph::{Config, Dim, Domain, HeightField, Set, Source};
+use windsph::{Config, Dim, Domain, HeightField, Set, Solver, Source};
 
 /// Gaussian ridge h(x) = 150·exp(−(x/300)²) m.
 pub fn ridge_height(x: f64) -> f64 {
@@ -17,7 +17,13 @@ pub fn ridge_terrain(two_d: bool) -> HeightField {
 
 /// `ridge2d`: 2D, wind 15 m/s along +x, spacing 10 m, region 1200 m × 300 m.
 pub fn ridge2d() -> Domain {
+    ridge2d_with(Solver::Wcsph)
+}
+
+/// `ridge2d` with the given solver.
+pub fn ridge2d_with(solver: Solver) -> Domain {
     let mut cfg = Config::default();
+    cfg.solver = solver;
     cfg.dim = Dim::Two;
     cfg.particle_spacing_m = 10.0;
     cfg.half_extent_x_m = 600.0;
