@@ -1,13 +1,13 @@
 //! Particle count and mass of the SPH, ring and lid sets are exactly constant
 //! while the wind blows from any direction and while the domain moves; every
 //! particle id is present exactly once; the SPH set's count varies by less
-//! than 2%.
+//! than 2%; with either solver.
 
 mod common;
 
 use common::*;
 use glam::Vec3;
-use windsph::{Config, Domain, HeightField, Set, Stats};
+use windsph::{Config, Domain, HeightField, Set, Solver, Stats};
 
 /// Rolling terrain, so that heights above ground matter when particles wrap.
 fn hills() -> HeightField {
@@ -17,8 +17,9 @@ fn hills() -> HeightField {
     .unwrap()
 }
 
-fn small_domain() -> Domain {
+fn small_domain(solver: Solver) -> Domain {
     let mut cfg = Config::default();
+    cfg.solver = solver;
     cfg.particle_spacing_m = 10.0;
     cfg.half_extent_x_m = 50.0;
     cfg.half_extent_y_m = 50.0;
@@ -65,16 +66,23 @@ fn assert_mass(s: &Stats, m0: f64) {
 
 #[test]
 fn wind_from_every_direction() {
+    // About 77 s of flow each: 5000 WCSPH substeps, 400 DFSPH ones.
+    for (solver, substeps) in [(Solver::Wcsph, 5000), (Solver::Dfsph, 400)] {
+        every_direction(solver, substeps);
+    }
+}
+
+fn every_direction(solver: Solver, substeps: usize) {
     for k in 0..8 {
         let dir = (k as f32 * 45.0).to_radians();
-        let mut d = small_domain();
+        let mut d = small_domain(solver);
         d.set_global_wind(Vec3::new(12.0 * dir.sin(), 12.0 * dir.cos(), 0.0))
             .unwrap();
         let s0 = d.stats();
         let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
         let first = sph_ids(&d);
         let (mut lo, mut hi) = (sph0, sph0);
-        for _ in 0..5000 {
+        for _ in 0..substeps {
             d.substep(1.0).unwrap();
             let s = d.stats();
             assert_eq!(moving_count(&s), n0);
@@ -85,7 +93,7 @@ fn wind_from_every_direction() {
         assert_ids_once(&d, n0 as usize);
         let spread = (hi - lo) / sph0;
         println!(
-            "wind toward {}°: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
+            "{solver:?}, wind toward {}°: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
             k * 45,
             100.0 * spread
         );
@@ -93,7 +101,7 @@ fn wind_from_every_direction() {
         // as the flow carries them; the count varies by less than 2%.
         assert!(
             spread < 0.02,
-            "wind toward {}°: SPH count varies by {:.2}%",
+            "{solver:?}, wind toward {}°: SPH count varies by {:.2}%",
             k * 45,
             100.0 * spread
         );
@@ -103,7 +111,7 @@ fn wind_from_every_direction() {
         let stayed = first.intersection(&last).count();
         assert!(
             stayed < first.len(),
-            "wind toward {}°: no particle left the SPH set",
+            "{solver:?}, wind toward {}°: no particle left the SPH set",
             k * 45
         );
     }
@@ -111,7 +119,13 @@ fn wind_from_every_direction() {
 
 #[test]
 fn moving_the_domain_one_kilometre_in_one_hundred_steps() {
-    let mut d = small_domain();
+    for solver in [Solver::Wcsph, Solver::Dfsph] {
+        moving(solver);
+    }
+}
+
+fn moving(solver: Solver) {
+    let mut d = small_domain(solver);
     d.set_global_wind(Vec3::new(8.0, -5.0, 0.0)).unwrap();
     let s0 = d.stats();
     let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
@@ -129,14 +143,18 @@ fn moving_the_domain_one_kilometre_in_one_hundred_steps() {
         hi = hi.max(s.sph_particles as f64);
         assert!(
             min_clearance(&d) > 0.0,
-            "step {k}: a particle is below the terrain"
+            "{solver:?}, step {k}: a particle is below the terrain"
         );
     }
     assert_ids_once(&d, n0 as usize);
     let spread = (hi - lo) / sph0;
     println!(
-        "moving: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
+        "{solver:?}, moving: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
         100.0 * spread
     );
-    assert!(spread < 0.02, "SPH count varies by {:.2}%", 100.0 * spread);
+    assert!(
+        spread < 0.02,
+        "{solver:?}: SPH count varies by {:.2}%",
+        100.0 * spread
+    );
 }
