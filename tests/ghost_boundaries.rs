@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use glam::{DVec2, Vec3};
 use std::collections::HashMap;
-use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set, Wall};
+use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set, Solver, Wall};
 
 /// Every probe point of the footprint (spacing Δ/2) has ghosts in its column
 /// whose top layer is within one spacing below the surface and whose bottom
@@ -112,18 +112,20 @@ fn ground_particles_have_a_filled_kernel() {
     }
 }
 
-/// `ridge3d` with 30 m/s wind: over 2000 substeps no fluid particle is ever
-/// below the terrain.
+/// `ridge3d` with 30 m/s wind: over 2000 WCSPH substeps (30 s) or 200 DFSPH
+/// ones (~28 s) no fluid particle is ever below the terrain.
 #[test]
 fn no_particle_below_the_ridge_in_strong_wind() {
-    let mut d = ridge3d(Vec3::new(30.0, 0.0, 0.0));
-    for k in 0..2000 {
-        d.substep(1.0).unwrap();
-        let c = min_clearance(&d);
-        assert!(
-            c >= 0.0,
-            "substep {k}: a particle is {c} m below the terrain"
-        );
+    for (solver, substeps) in [(Solver::Wcsph, 2000), (Solver::Dfsph, 200)] {
+        let mut d = ridge3d_with(solver, Vec3::new(30.0, 0.0, 0.0));
+        for k in 0..substeps {
+            d.substep(1.0).unwrap();
+            let c = min_clearance(&d);
+            assert!(
+                c >= 0.0,
+                "{solver:?}, substep {k}: a particle is {c} m below the terrain"
+            );
+        }
     }
 }
 
@@ -131,7 +133,7 @@ fn no_particle_below_the_ridge_in_strong_wind() {
 /// z = x, in the downstream half of the region, after the flow has covered
 /// 200 m; relative loss against the wind speed.
 /// Also returns the near-wall particles' mean density over the interior's.
-fn slope_loss(layout: GhostLayout, degrees: f64) -> (f64, f64) {
+fn slope_loss(solver: Solver, layout: GhostLayout, degrees: f64) -> (f64, f64) {
     let tan = degrees.to_radians().tan();
     let cos = degrees.to_radians().cos();
     let u = 10.0f32;
@@ -143,6 +145,7 @@ fn slope_loss(layout: GhostLayout, degrees: f64) -> (f64, f64) {
     cfg.max_wind_mps = u as f64;
     cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
     cfg.ghost_layout = layout;
+    cfg.solver = solver;
     let mut d = Domain::new(cfg).unwrap();
     d.load_heightmap(HeightField::from_fn(101, 101, 10.0, -500.0, -500.0, |x, _| tan * x).unwrap())
         .unwrap();
@@ -177,22 +180,28 @@ fn slope_loss(layout: GhostLayout, degrees: f64) -> (f64, f64) {
 
 #[test]
 fn free_slip_along_a_45_degree_slope_keeps_its_speed() {
-    let (normal, rho_n) = slope_loss(GhostLayout::Normal, 45.0);
-    let (vertical, rho_v) = slope_loss(GhostLayout::Vertical, 45.0);
+    let (normal, rho_n) = slope_loss(Solver::Wcsph, GhostLayout::Normal, 45.0);
+    let (vertical, rho_v) = slope_loss(Solver::Wcsph, GhostLayout::Vertical, 45.0);
+    let (dfsph, rho_d) = slope_loss(Solver::Dfsph, GhostLayout::Normal, 45.0);
     println!(
         "next to a 45° wall over 200 m: normal layout loses {:.2}% (wall/interior density {rho_n:.4}), \
          thesis layout {:.2}% ({rho_v:.4})",
         100.0 * normal,
         100.0 * vertical
     );
+    println!(
+        "DFSPH, normal layout: loses {:.2}% (wall/interior density {rho_d:.4})",
+        100.0 * dfsph
+    );
     assert!(normal < 0.05, "normal layout loses {:.2}%", 100.0 * normal);
+    assert!(dfsph < 0.05, "DFSPH loses {:.2}%", 100.0 * dfsph);
 }
 
 /// Mean along-wind speed of the SPH particles in the lowest layer (below one
 /// spacing), in the downstream half of a 2D region after 40 s of 10 m/s wind
 /// over flat ground (no wind drive): those particles have been next to the
 /// wall for 20–40 s.
-fn near_wall_speed(wall: Wall) -> f64 {
+fn near_wall_speed(solver: Solver, wall: Wall) -> f64 {
     let mut cfg = Config::default();
     cfg.dim = Dim::Two;
     cfg.particle_spacing_m = 10.0;
@@ -201,6 +210,7 @@ fn near_wall_speed(wall: Wall) -> f64 {
     cfg.max_wind_mps = 10.0;
     cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
     cfg.wall = wall;
+    cfg.solver = solver;
     let mut d = Domain::new(cfg).unwrap();
     d.load_heightmap(flat()).unwrap();
     d.set_center(0.0, 0.0).unwrap();
@@ -226,9 +236,14 @@ fn near_wall_speed(wall: Wall) -> f64 {
 /// free slip.
 #[test]
 fn free_and_no_slip_walls() {
-    let free = near_wall_speed(Wall::FreeSlip);
-    let no = near_wall_speed(Wall::NoSlip);
-    println!("lowest layer after 20–40 s next to the wall: free slip {free:.2} m/s, no slip {no:.2} m/s (wind 10)");
-    assert!(free > 9.5, "free slip slowed the wind to {free}");
-    assert!(no < 5.0, "no slip left {no} m/s at the wall");
+    for solver in [Solver::Wcsph, Solver::Dfsph] {
+        let free = near_wall_speed(solver, Wall::FreeSlip);
+        let no = near_wall_speed(solver, Wall::NoSlip);
+        println!("{solver:?}: lowest layer after 20–40 s next to the wall: free slip {free:.2} m/s, no slip {no:.2} m/s (wind 10)");
+        assert!(
+            free > 9.5,
+            "{solver:?}: free slip slowed the wind to {free}"
+        );
+        assert!(no < 5.0, "{solver:?}: no slip left {no} m/s at the wall");
+    }
 }

@@ -37,7 +37,13 @@ pub fn ridge2d_with(solver: Solver) -> Domain {
 
 /// `ridge3d`: the ridge extended along y, region 1000 m × 1000 m × 300 m, spacing 20 m.
 pub fn ridge3d(wind: Vec3) -> Domain {
-    let cfg = Config::default();
+    ridge3d_with(Solver::Wcsph, wind)
+}
+
+/// `ridge3d` with the given solver.
+pub fn ridge3d_with(solver: Solver, wind: Vec3) -> Domain {
+    let mut cfg = Config::default();
+    cfg.solver = solver;
     let mut d = Domain::new(cfg).unwrap();
     d.load_heightmap(ridge_terrain(false)).unwrap();
     d.set_center(0.0, 0.0).unwrap();
