@@ -106,43 +106,20 @@ fn still_air_keeps_its_volume() {
 
 #[test]
 fn pine_scene_lift_windward_sink_lee() {
-    let u = 12.0f32;
     let (mut d, crest, toward) = pine(dfsph(Config::default()));
     let mass = d.stats().total_mass_kg;
     let mut t = 0.0;
     while t < 15.0 {
         t += d.substep(1.0).unwrap();
     }
-    let s = d.stats();
-    assert_eq!(s.total_mass_kg, mass);
-    assert!(min_clearance(&d) >= 0.0, "a particle is below the terrain");
-    assert!(
-        s.max_speed_mps < 3.0 * u as f64,
-        "max speed {}",
-        s.max_speed_mps
-    );
-    let at = |along_wind: f64| pine_wind(&d, crest, toward, along_wind);
-    // The bounds of tests/pine.rs (the weakly compressible solver's).
-    let (w_up, slope_up) = at(-250.0);
-    assert!(
-        w_up.z as f64 > 0.5 * u as f64 * slope_up,
-        "windward w = {} m/s, slope {slope_up:.2}",
-        w_up.z
-    );
-    let (w_lee, _) = at(500.0);
-    assert!(w_lee.z < 0.0, "lee w = {} m/s", w_lee.z);
-    let (w_top, _) = at(100.0);
-    let speed = w_top.truncate().length();
-    assert!(speed > u, "crest speed {speed} m/s");
+    let (w_up, slope_up, w_lee, _, speed) = check_pine_flow(&d, crest, toward, mass);
     // Substeps bound by the flow speed (~1.5 U at most here) instead of the
     // sound speed (10 × 30 m/s by default): at least five times longer.
-    let dfsph_dt = t / s.substeps_total as f64;
+    let dfsph_dt = t / d.stats().substeps_total as f64;
     let (mut w, _, _) = pine(Config::default());
     let wcsph_dt = w.substep(1.0).unwrap();
     println!(
-        "DFSPH pine after {t:.1} s: windward w {:+.2} m/s (slope {slope_up:.2}), lee w {:+.2} m/s, crest speed {speed:.2} m/s; mean substep {dfsph_dt:.3} s (WCSPH {wcsph_dt:.4} s), last solves {:?} iterations",
-        w_up.z,
-        w_lee.z,
+        "DFSPH pine after {t:.1} s: windward w {w_up:+.2} m/s (slope {slope_up:.2}), lee w {w_lee:+.2} m/s, crest speed {speed:.2} m/s; mean substep {dfsph_dt:.3} s (WCSPH {wcsph_dt:.4} s), last solves {:?} iterations",
         d.solver_iterations()
     );
     assert!(

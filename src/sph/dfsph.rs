@@ -47,9 +47,8 @@ enum Solve {
 /// One substep of at most `max_dt`.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     let tolerance = sim.params.max_density_error as f64;
-    // 1. Density, near density and the factors α_i, over fluid and ghosts.
+    // 1. Density, near pressure and the factors α_i, over fluid and ghosts.
     solver::density::<true>(sim);
-    solver::pressure(sim);
     // 2. Ghosts: velocity and density from their mirrored interpolation points.
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 3. Divergence solve: the density rate that would make the tolerated

@@ -179,6 +179,15 @@ impl CellGrid {
         }
     }
 
+    /// Whether `xi` lies farther than the radius from the particles' bounding
+    /// box: it has no neighbours (and would scan the clamped edge cells for
+    /// nothing).
+    #[inline(always)]
+    fn beyond(&self, xi: Vec3, radius2: f32) -> bool {
+        let gap = (self.origin - xi).max(xi - self.upper).max(Vec3::ZERO);
+        gap.length_squared() >= radius2
+    }
+
     /// Calls `f(j, xi − xj, r²)` for every sorted particle j with |xi − xj| < radius.
     #[inline(always)]
     pub fn for_each_neighbour(
@@ -188,10 +197,7 @@ impl CellGrid {
         radius2: f32,
         mut f: impl FnMut(usize, Vec3, f32),
     ) {
-        // A point farther than the radius from the bounding box has no
-        // neighbours (and would scan the clamped edge cells for nothing).
-        let gap = (self.origin - xi).max(xi - self.upper).max(Vec3::ZERO);
-        if gap.length_squared() >= radius2 {
+        if self.beyond(xi, radius2) {
             return;
         }
         self.for_each_range(xi, |range| {
@@ -237,8 +243,7 @@ impl CellGrid {
         mut f: impl FnMut(usize, Vec3, f32),
     ) {
         *mask = NeighbourMask::default();
-        let gap = (self.origin - xi).max(xi - self.upper).max(Vec3::ZERO);
-        if gap.length_squared() >= radius2 {
+        if self.beyond(xi, radius2) {
             return;
         }
         let mut k = 0usize;

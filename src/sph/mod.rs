@@ -188,6 +188,8 @@ pub struct Fluid {
     pub density: Vec<f32>,
     // Per substep, not kept in order across the sort.
     pub pressure: Vec<f32>,
+    /// Near pressure of the anti-clustering term, pn = k_n c² ρn (0 off
+    /// the SPH set).
     pub near: Vec<f32>,
     pub accel: Vec<Vec3>,
     /// Whether an SPH particle is close enough to the ground to have ghost

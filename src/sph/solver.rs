@@ -27,7 +27,7 @@ const CHUNK: usize = 4096;
 /// One substep of at most `max_dt` seconds.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 1. Density: poly6 number density over fluid and ghosts (eqs. 39–40),
-    //    and the near density of the anti-clustering term.
+    //    and the near pressure of the anti-clustering term.
     density::<false>(sim);
     // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
     pressure(sim);
@@ -52,7 +52,7 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     Outcome { dt, finite }
 }
 
-/// Density and near density of every SPH particle; with `FACTOR` (DFSPH)
+/// Density and near pressure of every SPH particle; with `FACTOR` (DFSPH)
 /// also the factor α_i = 1 / (|Σ_j V_j ∇W_ij|² + Σ_{j SPH} |V_j ∇W_ij|²)
 /// (Bender and Koschier 2017, eq. 9, with normalised density), where frozen
 /// particles and ghosts, which pressure does not move, enter the first sum only.
@@ -75,7 +75,7 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
     g.used
         .par_iter()
         .for_each(|u| u.store(false, Ordering::Relaxed));
-    // (density, near density, close to the ground, factor, neighbours) of
+    // (density, near pressure, close to the ground, factor, neighbours) of
     // SPH particle i.
     let one = |i: usize| -> (f32, f32, u8, f32, NeighbourMask) {
         let xi = pos[i];
@@ -122,7 +122,7 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
         }
         let denom = gsum.length_squared() + gsq;
         let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
-        (d, dn, u8::from(close), factor, mask)
+        (d, dn * p.near_k, u8::from(close), factor, mask)
     };
     if FACTOR {
         (
@@ -160,17 +160,15 @@ pub(super) fn pressure(sim: &mut Sim) {
     let top = sim.region.column_top();
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
-    (&mut f.pressure, &mut f.near, &f.density)
+    (&mut f.pressure, &f.density)
         .into_par_iter()
         .enumerate()
-        .for_each(|(i, (pr, near, rho))| {
-            if set[i] == Set::Sph {
-                *pr = p.pressure(*rho);
-                *near *= p.near_k;
+        .for_each(|(i, (pr, rho))| {
+            *pr = if set[i] == Set::Sph {
+                p.pressure(*rho)
             } else {
-                *pr = p.hydrostatic(agl[i], top);
-                *near = 0.0;
-            }
+                p.hydrostatic(agl[i], top)
+            };
         });
 }
 

@@ -158,3 +158,41 @@ pub fn pine_wind(d: &Domain, crest: DVec3, toward: Vec3, along_wind: f64) -> (Ve
     assert_eq!(s.source, Source::Sph);
     (s.wind, slope)
 }
+
+/// What `pine` must show after its flow has developed (the bounds of
+/// tests/pine.rs, for either solver): mass `mass` kept exactly, no particle
+/// below the terrain, no speed beyond 3 U; 50 m above ground, air rising on
+/// the windward slope at least half as fast as U·slope (the slope rises by
+/// about 0.36 toward the crest; a ridge some 500 m wide decays the surface
+/// value that far up), sinking down the lee slope, and faster than U over the
+/// crest. Returns (windward w, its slope, lee w, its slope, crest speed).
+pub fn check_pine_flow(
+    d: &Domain,
+    crest: DVec3,
+    toward: Vec3,
+    mass: f64,
+) -> (f32, f64, f32, f64, f32) {
+    let u = 12.0f32;
+    let s = d.stats();
+    assert_eq!(s.total_mass_kg, mass);
+    assert!(min_clearance(d) >= 0.0, "a particle is below the terrain");
+    assert!(
+        s.max_speed_mps < 3.0 * u as f64,
+        "max speed {}",
+        s.max_speed_mps
+    );
+    let at = |along_wind: f64| pine_wind(d, crest, toward, along_wind);
+    let (w_up, slope_up) = at(-250.0);
+    assert!(slope_up > 0.2, "windward slope {slope_up}");
+    assert!(
+        w_up.z as f64 > 0.5 * u as f64 * slope_up,
+        "windward w = {} m/s, slope {slope_up:.2}",
+        w_up.z
+    );
+    let (w_lee, slope_lee) = at(500.0);
+    assert!(slope_lee < -0.1, "lee slope {slope_lee}");
+    assert!(w_lee.z < 0.0, "lee w = {} m/s", w_lee.z);
+    let speed = at(100.0).0.truncate().length();
+    assert!(speed > u, "crest speed {speed} m/s");
+    (w_up.z, slope_up, w_lee.z, slope_lee, speed)
+}
