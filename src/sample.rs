@@ -1,5 +1,8 @@
 //! Wind at a point: kernel-normalised (Shepard) interpolation of the fluid's
-//! velocity and density, with where the value came from.
+//! velocity and density, Σ W(x − x_j) q_j / Σ W(x − x_j) with the poly6
+//! kernel over every fluid particle (SPH, ring, lid) within the support, with
+//! where the value came from. The particles' masses are equal and their
+//! volumes m/ρ_j differ by well under 1%, so the weights leave them out.
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
@@ -96,17 +99,21 @@ impl Domain {
             return Ok(global);
         }
         let f = &sim.fluid;
-        let k = sim.params.kernels;
-        let m = sim.params.mass;
+        let h2 = sim.params.kernels.h2;
+        // Weights (h² − r²)³, poly6 without its constant, which cancels;
+        // zero beyond the support, so every candidate adds without a branch.
         let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
-        f.grid.for_each_neighbour(&f.pos, local, k.h2, |j, _, r2| {
-            let w = k.poly6(r2);
-            let vol = m / f.density[j];
-            sw += vol * w;
-            sr += m * w;
-            sv += f.vel[j] * (vol * w);
+        f.grid.for_each_range(local, |range| {
+            for j in range {
+                let d = (h2 - (local - f.pos[j]).length_squared()).max(0.0);
+                let w = d * d * d;
+                sw += w;
+                sr += w * f.density[j];
+                sv += f.vel[j] * w;
+            }
         });
-        if sw <= 1e-6 {
+        // No particle (next to none) within the support: the global wind.
+        if sw <= 1e-6 * h2 * h2 * h2 {
             return Ok(global);
         }
         let source = if sim.region.inside(rel) {
