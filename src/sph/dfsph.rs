@@ -53,6 +53,7 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 3. Divergence solve: the density rate that would make the tolerated
     //    error within one substep.
+    ghost_gradient(sim);
     sim.iterations[0] = solve(sim, Solve::Divergence, tolerance / sim.next_dt);
     // 4. Accelerations other than pressure: near pressure, viscosity, body forces.
     let drive = solver::wind_drive(sim);
@@ -63,6 +64,7 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 6. Predicted velocities.
     kick(sim, dt as f32);
     // 7. Pressure solve: the density the predicted velocities lead to.
+    ghost_gradient(sim);
     sim.iterations[1] = solve(sim, Solve::Density(dt as f32), tolerance);
     // 8. Positions from the corrected velocities, with swept terrain collision.
     let mut finite = solver::integrate(sim, dt as f32, false);
@@ -135,6 +137,27 @@ fn kick(sim: &mut Sim, dt: f32) {
     });
 }
 
+/// Σ_j V_j ∇W_ij over each SPH particle's ghost neighbours, into `accel`
+/// (free while a solve runs): ghosts neither move nor carry pressure in the
+/// solves, so this sum is all they add to every residual and correction, and
+/// the solves' passes need no ghost scans.
+fn ghost_gradient(sim: &mut Sim) {
+    let k = sim.params.kernels;
+    let rho0 = sim.params.rho0;
+    let f = &mut sim.fluid;
+    let (pos, set, close) = (&f.pos, &f.set, &f.near_ground);
+    let g = &sim.ghosts;
+    f.accel.par_iter_mut().enumerate().for_each(|(i, gg)| {
+        *gg = Vec3::ZERO;
+        if set[i] == Set::Sph && close[i] == 1 {
+            g.grid
+                .for_each_neighbour(&g.pos, pos[i], k.h2, |j, rij, r2| {
+                    *gg += k.poly6_grad(rij, r2) * (g.mass[j] / rho0);
+                });
+        }
+    });
+}
+
 /// The right-hand side: each SPH particle's density rate Σ_j V_j (v_i −
 /// v_j)·∇W_ij (divergence), plus (ρ̂_i − 1)/Δt (pressure); 0 elsewhere.
 fn residual(sim: &mut Sim, what: Solve) {
@@ -142,9 +165,8 @@ fn residual(sim: &mut Sim, what: Solve) {
     let k = p.kernels;
     let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
-    let (pos, vel, set, rho, close) = (&f.pos, &f.vel, &f.set, &f.density, &f.near_ground);
+    let (pos, vel, set, rho, ghost) = (&f.pos, &f.vel, &f.set, &f.density, &f.accel);
     let (grid, nbrs) = (&f.grid, &f.neighbours);
-    let g = &sim.ghosts;
     f.residual.par_iter_mut().enumerate().for_each(|(i, r)| {
         if set[i] != Set::Sph {
             *r = 0.0;
@@ -155,12 +177,7 @@ fn residual(sim: &mut Sim, what: Solve) {
         grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
             rate += (vi - vel[j]).dot(k.poly6_grad(rij, r2));
         });
-        rate *= vol;
-        if close[i] == 1 {
-            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
-                rate += vi.dot(k.poly6_grad(rij, r2)) * (g.mass[j] / p.rho0);
-            });
-        }
+        rate = rate * vol + vi.dot(ghost[i]);
         *r = match what {
             Solve::Divergence => rate,
             Solve::Density(dt) => rate + (rho[i] / p.rho0 - 1.0) / dt,
@@ -178,9 +195,8 @@ fn correct(sim: &mut Sim) {
     let region = sim.region;
     let phase = region.phase(sim.travel);
     let f = &mut sim.fluid;
-    let (pos, set, s, close) = (&f.pos, &f.set, &f.pressure, &f.near_ground);
+    let (pos, set, s, ghost) = (&f.pos, &f.set, &f.pressure, &f.accel);
     let (grid, nbrs) = (&f.grid, &f.neighbours);
-    let g = &sim.ghosts;
     f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
         if set[i] != Set::Sph {
             return;
@@ -190,12 +206,7 @@ fn correct(sim: &mut Sim) {
         grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
             gs += k.poly6_grad(rij, r2) * (si + s[j]);
         });
-        gs *= vol;
-        if close[i] == 1 {
-            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
-                gs += k.poly6_grad(rij, r2) * (si * g.mass[j] / p.rho0);
-            });
-        }
+        gs = gs * vol + ghost[i] * si;
         *v -= gs * region.blend(Vec2::new(xi.x, xi.y) - c, phase);
     });
 }
