@@ -191,6 +191,8 @@ pub struct Fluid {
     /// Near pressure of the anti-clustering term, pn = k_n c² ρn (0 off
     /// the SPH set).
     pub near: Vec<f32>,
+    /// Acceleration of the SPH set; in the DFSPH step, while a solve runs,
+    /// the sum Σ_j V_j ∇W_ij over the particle's ghosts instead.
     pub accel: Vec<Vec3>,
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
