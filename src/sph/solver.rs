@@ -248,10 +248,12 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         };
         // DFSPH's density pass leaves the neighbours marked; WCSPH scans
         // (marking them cost what reading them saved: 59–67 against
-        // 62–63 ms for a `pine` substep on two threads).
-        match nbrs.get(i) {
-            Some(mask) => grid.for_each_in_mask(pos, xi, k.h2, mask, each),
-            None => grid.for_each_neighbour(pos, xi, k.h2, each),
+        // 62–63 ms for a `pine` substep on two threads). One call site of
+        // `each` per solver, so that it is inlined.
+        if PRESSURE {
+            grid.for_each_neighbour(pos, xi, k.h2, each);
+        } else {
+            grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], each);
         }
         ap *= p.mass;
         av *= p.mass;
