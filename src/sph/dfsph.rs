@@ -16,9 +16,10 @@
 //!   over density squared times Δt;
 //! - the correction Δv_i = −Σ_j V_j (s_i + s_j) ∇W_ij,
 //!
-//! until the mean |e| is below the tolerance. Frozen particles (ring and lid)
-//! and ghosts are boundaries: pressure does not move them, they move with
-//! their own velocity (ghosts are at rest), and s_j = 0, like the rest
+//! until the mean |e| is below the tolerance. The pressure solve starts from
+//! half of the last substep's pressure (`WARM_START`). Frozen particles (ring
+//! and lid) and ghosts are boundaries: pressure does not move them, they move
+//! with their own velocity (ghosts are at rest), and s_j = 0, like the rest
 //! pressure the weakly compressible solver gives them. Every pass gathers per
 //! particle and the mean is a fixed-chunk sum, so the result does not depend
 //! on the number of threads.
@@ -34,6 +35,12 @@ use rayon::prelude::*;
 /// ω = 1 (its error grew 2.5× per iteration), and at ω = 0.5 a solve
 /// diverged locally after 6 s; at 0.3 it ran 30 s.
 const RELAXATION: f32 = 0.3;
+
+/// Part of the last substep's pressure the pressure solve starts from. On
+/// `pine` (12 m/s, 30 substeps after 3, started at every substep): pressure
+/// iterations 137 without, 105 at 0.3, 88 at 0.5 and 0.7, 350 at 1 (the
+/// whole of it overshoots where the flow has moved on).
+const WARM_START: f32 = 0.5;
 
 /// What a solve drives to zero.
 #[derive(Clone, Copy)]
@@ -88,7 +95,38 @@ fn solve(sim: &mut Sim, what: Solve, tolerance: f64) -> u32 {
         Solve::Divergence => 1.0,
         Solve::Density(dt) => dt as f64,
     };
+    // The pressure solve keeps its total, per second, for the next start.
+    let keep = match what {
+        Solve::Divergence => 0.0,
+        Solve::Density(dt) => 1.0 / dt,
+    };
     let most = sim.params.max_solver_iterations;
+    // The pressure solve starts from a part of the last substep's pressures
+    // (the correction they give at this substep's length), unless the
+    // predicted velocities need no correction at all: a stale correction
+    // would keep disturbing a flow that has settled (a disturbed still
+    // column kept 0.17 m/s after 60 s with it, 7.8e-3 m/s without).
+    if let Solve::Density(dt) = what {
+        residual(sim, what);
+        let needed = mean_abs_residual(sim) * unit > tolerance;
+        let f = &mut sim.fluid;
+        let (set, rate) = (&f.set, &mut f.pressure_rate);
+        f.pressure
+            .par_iter_mut()
+            .zip(rate.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, q))| {
+                if set[i] != Set::Sph || !needed {
+                    *q = 0.0;
+                }
+                *q *= WARM_START;
+                *s = *q * dt;
+            });
+        if !needed {
+            return 0;
+        }
+        correct(sim);
+    }
     let mut n = 0;
     loop {
         residual(sim, what);
@@ -98,10 +136,13 @@ fn solve(sim: &mut Sim, what: Solve, tolerance: f64) -> u32 {
         }
         let f = &mut sim.fluid;
         let (r, a) = (&f.residual, &f.factor);
-        f.pressure
-            .par_iter_mut()
+        (&mut f.pressure, &mut f.pressure_rate)
+            .into_par_iter()
             .enumerate()
-            .for_each(|(i, s)| *s = RELAXATION * a[i] * r[i]);
+            .for_each(|(i, (s, q))| {
+                *s = RELAXATION * a[i] * r[i];
+                *q += *s * keep;
+            });
         correct(sim);
         n += 1;
     }

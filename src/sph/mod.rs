@@ -201,6 +201,10 @@ pub struct Fluid {
     /// the pressure system) and the residual of its solve.
     pub factor: Vec<f32>,
     pub residual: Vec<f32>,
+    /// DFSPH only: the pressure solve's total s per unit substep (s/Δt, a
+    /// pressure over density squared), kept in order across the sort: the
+    /// next pressure solve starts from it.
+    pub pressure_rate: Vec<f32>,
     /// DFSPH only: each SPH particle's fluid neighbours, written by the
     /// density pass and read by the force pass and every pass of the solves.
     pub neighbours: Vec<NeighbourMask>,
@@ -238,6 +242,7 @@ impl Fluid {
             + self.near_ground.capacity()
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
+            + self.pressure_rate.capacity() * 4
             + self.neighbours.capacity() * std::mem::size_of::<NeighbourMask>()
             + self.grid.heap_bytes()
             + self.partial_sums.capacity() * 32
@@ -258,6 +263,7 @@ impl Fluid {
         let m = if solver == Solver::Dfsph { n } else { 0 };
         self.factor.resize(m, 0.0);
         self.residual.resize(m, 0.0);
+        self.pressure_rate.resize(m, 0.0);
         self.neighbours.resize(m, NeighbourMask::default());
     }
 
@@ -272,5 +278,6 @@ impl Fluid {
         grid::permute(&mut self.id, perm, &mut self.scratch_u);
         grid::permute(&mut self.agl, perm, &mut self.scratch_f);
         grid::permute(&mut self.density, perm, &mut self.scratch_f);
+        grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
     }
 }
