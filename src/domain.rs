@@ -135,6 +135,8 @@ impl Sim {
             .collect();
         let f = &mut self.fluid;
         f.density = rho;
+        // The warm start's pressures belong to the particles just replaced.
+        f.pressure_rate.clear();
         f.resize_work(self.params.solver);
         self.next_dt = self.params.courant_dt(self.wind.length() as f64);
         self.relay_ghosts();

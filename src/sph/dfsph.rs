@@ -104,8 +104,8 @@ fn solve(sim: &mut Sim, what: Solve, tolerance: f64) -> u32 {
     // The pressure solve starts from a part of the last substep's pressures
     // (the correction they give at this substep's length), unless the
     // predicted velocities need no correction at all: a stale correction
-    // would keep disturbing a flow that has settled (a disturbed still
-    // column kept 0.17 m/s after 60 s with it, 7.8e-3 m/s without).
+    // keeps disturbing a flow that has settled (started at every substep, a
+    // disturbed still column kept 0.24 m/s after 60 s; so, 7.8e-3 m/s).
     if let Solve::Density(dt) = what {
         residual(sim, what);
         let needed = mean_abs_residual(sim) * unit > tolerance;

@@ -196,8 +196,9 @@ pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
     Vec3::new(d.x, d.y, 0.0)
 }
 
-/// Accelerations of the SPH set: with `PRESSURE` (WCSPH) all of them, without
-/// (DFSPH, whose solves add pressure) the others only.
+/// Accelerations of the SPH set: with `PRESSURE` (WCSPH) all of them, over a
+/// neighbour scan; without (DFSPH, whose solves add pressure) the others
+/// only, over the neighbours the density pass marked.
 pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
     let p: Params = sim.params;
     let (k, nk) = (p.kernels, p.near);
