@@ -278,6 +278,8 @@ impl Fluid {
         grid::permute(&mut self.id, perm, &mut self.scratch_u);
         grid::permute(&mut self.agl, perm, &mut self.scratch_f);
         grid::permute(&mut self.density, perm, &mut self.scratch_f);
-        grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
+        if !self.pressure_rate.is_empty() {
+            grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
+        }
     }
 }
