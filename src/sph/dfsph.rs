@@ -106,32 +106,35 @@ fn solve(sim: &mut Sim, what: Solve, tolerance: f64) -> u32 {
     // predicted velocities need no correction at all: a stale correction
     // keeps disturbing a flow that has settled (started at every substep, a
     // disturbed still column kept 0.24 m/s after 60 s; so, 7.8e-3 m/s).
-    if let Solve::Density(dt) = what {
-        residual(sim, what);
-        let needed = mean_abs_residual(sim) * unit > tolerance;
-        let f = &mut sim.fluid;
-        let (set, rate) = (&f.set, &mut f.pressure_rate);
-        f.pressure
-            .par_iter_mut()
-            .zip(rate.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (s, q))| {
-                if set[i] != Set::Sph || !needed {
-                    *q = 0.0;
-                }
-                *q *= WARM_START;
-                *s = *q * dt;
-            });
-        if !needed {
-            return 0;
-        }
-        correct(sim);
-    }
+    let mut warm = match what {
+        Solve::Divergence => None,
+        Solve::Density(dt) => Some(dt),
+    };
     let mut n = 0;
     loop {
         residual(sim, what);
         let err = mean_abs_residual(sim) * unit;
-        if err.is_nan() || err <= tolerance || n >= most {
+        let done = err.is_nan() || err <= tolerance || n >= most;
+        if let Some(dt) = warm.take() {
+            let f = &mut sim.fluid;
+            let set = &f.set;
+            (&mut f.pressure, &mut f.pressure_rate)
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(i, (s, q))| {
+                    *q = if done || set[i] != Set::Sph {
+                        0.0
+                    } else {
+                        *q * WARM_START
+                    };
+                    *s = *q * dt;
+                });
+            if !done {
+                correct(sim);
+                continue;
+            }
+        }
+        if done {
             return n;
         }
         let f = &mut sim.fluid;
