@@ -121,7 +121,8 @@ impl Sim {
                 as f32;
             let grad =
                 ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
-            f.pos.push(Vec3::new(p.x, p.y, z + agl));
+            let height = self.params.height(agl, self.region.column_top());
+            f.pos.push(Vec3::new(p.x, p.y, z + height));
             f.vel.push(frozen_velocity(self.wind, grad));
             f.set.push(set);
             f.id.push(n as u32);
@@ -220,13 +221,13 @@ impl Sim {
                 let inside = region.inside_at(rel, phase);
                 let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
                     let p = Vec2::new(pos.x, pos.y);
-                    pos.z = ground(p) + agl;
+                    pos.z = ground(p) + params.height(agl, top);
                     *vel =
                         frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
                 };
                 if shift != Vec2::ZERO {
                     if *set == Set::Sph {
-                        *agl = (pos.z - ground(xy)).max(0.0);
+                        *agl = params.mass_height((pos.z - ground(xy)).max(0.0), top);
                         *set = Set::Ring;
                     }
                     pos.x += shift.x;
@@ -239,7 +240,7 @@ impl Sim {
                     *rho = frozen_rho(*agl);
                     return true;
                 } else if *set == Set::Sph && !inside {
-                    *agl = (pos.z - ground(xy)).max(0.0);
+                    *agl = params.mass_height((pos.z - ground(xy)).max(0.0), top);
                     *set = Set::Ring;
                     let z = pos.z;
                     freeze(pos, vel, *agl);

@@ -95,7 +95,9 @@ impl Domain {
             });
         }
         let rel = Vec2::new(local.x, local.y) - sim.center_local();
-        if !sim.region.in_footprint(rel) || point.z - ground > sim.region.column_top() as f64 {
+        let top = sim.region.column_top();
+        let top = sim.params.height(top, top) as f64;
+        if !sim.region.in_footprint(rel) || point.z - ground > top {
             return Ok(global);
         }
         let f = &sim.fluid;

@@ -173,7 +173,11 @@ impl Ghosts {
                             GhostLayout::Vertical => (glam::DVec3::Z, 1.0),
                         };
                         for k in 0..layers {
-                            let g = f - offset * ((k as f64 + 0.5) * dx);
+                            // In a compressed column the ghosts continue the
+                            // fluid's hydrostatic spacing below the ground.
+                            let depth = (k as f64 + 0.5) * dx;
+                            let depth = -params.height(-depth as f32, region.column_top()) as f64;
+                            let g = f - offset * depth;
                             let m = g + n * (2.0 * (f - g).dot(n));
                             let local = |p: glam::DVec3| {
                                 Vec3::new(
@@ -213,6 +217,16 @@ impl Ghosts {
         crate::sph::grid::permute(&mut self.foot, perm, &mut self.scratch_v);
         crate::sph::grid::permute(&mut self.normal, perm, &mut self.scratch_v);
         crate::sph::grid::permute(&mut self.mass, perm, &mut self.scratch_f);
+        if params.compressed_column() {
+            // Until the first interpolation: the hydrostatic profile
+            // continued below the ground, as the mirrored interpolation
+            // with its hydrostatic difference gives it.
+            let top = region.column_top();
+            for (rho, (g, f)) in self.density.iter_mut().zip(self.pos.iter().zip(&self.foot)) {
+                let zeta = params.mass_height(g.z - f.z, top);
+                *rho = params.density(params.hydrostatic(zeta, top));
+            }
+        }
     }
 
     /// Forgets the layout, so the next `lay` lays anew.

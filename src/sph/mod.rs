@@ -147,10 +147,58 @@ impl Params {
         self.rho0 * (1.0 + p / self.b).max(1e-6).powf(1.0 / GAMMA)
     }
 
-    /// Hydrostatic pressure at `agl` below a column top `top` (0 without gravity).
+    /// Hydrostatic pressure at mass height `agl` (see [`Params::height`])
+    /// below a column top `top`, exact for any equation of state: the weight
+    /// of the air above (0 without gravity).
     #[inline]
     pub fn hydrostatic(&self, agl: f32, top: f32) -> f32 {
         self.rho0 * self.gravity * (top - agl)
+    }
+
+    /// Height above ground of the layer with `mass_height` of air below it,
+    /// counted in metres of air at rest density (Σ m / (ρ0 · area)), in the
+    /// hydrostatic column of the equation of state whose top (pressure 0)
+    /// has mass height `top`; without gravity (or in DFSPH, which keeps the
+    /// rest density), `mass_height` itself. Ring and lid particles store
+    /// their mass height, so with gravity they sit at the heights of that
+    /// equilibrium (a 300 m column at c = 300 m/s is 3.0% denser at its foot
+    /// and its top 4.5 m lower), and the fill lays the fluid and the ghosts
+    /// there, instead of the fluid being pushed there by its own weight.
+    ///
+    /// With K = 6ρ0g/(7B) the Tait column has (ρ/ρ0)⁶ = 1 + K(H − z) below
+    /// its top H; integrating ρ/ρ0 over z gives the mass height
+    /// ζ(z) = 6/(7K)·(A − (1 + K(H − z))^(7/6)), A = 1 + 7K·top/6.
+    pub fn height(&self, mass_height: f32, top: f32) -> f32 {
+        if !self.compressed_column() {
+            return mass_height;
+        }
+        let (k, a) = self.column_constants(top);
+        let below = |zeta: f64| ((a - 7.0 * k * zeta / 6.0).max(1e-9).powf(6.0 / 7.0) - 1.0) / k;
+        (below(0.0) - below(mass_height as f64)) as f32
+    }
+
+    /// The inverse of [`Params::height`].
+    pub fn mass_height(&self, height: f32, top: f32) -> f32 {
+        if !self.compressed_column() {
+            return height;
+        }
+        let (k, a) = self.column_constants(top);
+        let crest = (a.powf(6.0 / 7.0) - 1.0) / k;
+        let r6 = (1.0 + k * (crest - height as f64)).max(1e-9);
+        (6.0 / (7.0 * k) * (a - r6.powf(7.0 / 6.0))) as f32
+    }
+
+    /// Whether gravity compresses the column: with gravity and an equation of
+    /// state (WCSPH). DFSPH keeps the rest density at every depth.
+    #[inline]
+    pub fn compressed_column(&self) -> bool {
+        self.gravity != 0.0 && self.solver == Solver::Wcsph
+    }
+
+    /// (K, A) of [`Params::height`].
+    fn column_constants(&self, top: f32) -> (f64, f64) {
+        let k = 6.0 * self.rho0 as f64 * self.gravity as f64 / (7.0 * self.b as f64);
+        (k, 1.0 + 7.0 * k * top as f64 / 6.0)
     }
 }
 
@@ -183,7 +231,8 @@ pub struct Fluid {
     pub set: Vec<Set>,
     /// Stable identity, 0..N.
     pub id: Vec<u32>,
-    /// Stored height above ground (ring and lid keep it).
+    /// Stored height above ground (ring and lid keep it), as a mass height:
+    /// with gravity the particle sits at [`Params::height`] of it.
     pub agl: Vec<f32>,
     pub density: Vec<f32>,
     // Per substep, not kept in order across the sort.

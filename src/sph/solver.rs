@@ -388,6 +388,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
     let two_d = sim.two_d();
     let step = Vec2::new(wind.x, wind.y) * dt;
     sim.travel += step.as_dvec2();
+    let (params, top) = (sim.params, sim.region.column_top());
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
     (&mut f.pos, &mut f.vel)
@@ -399,7 +400,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
             }
             let p = Vec2::new(x.x, x.y) + step;
             let ground = terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-            *x = Vec3::new(p.x, p.y, ground + agl[i]);
+            *x = Vec3::new(p.x, p.y, ground + params.height(agl[i], top));
             *v = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
             x.is_finite()
         })
