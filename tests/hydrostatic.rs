@@ -27,17 +27,7 @@ use common::*;
 use windsph::{Config, Dim, Domain, Flags, Set};
 
 fn column(dim: Dim, n: usize) -> Domain {
-    let size = 200.0;
-    let mut cfg = Config::default();
-    cfg.dim = dim;
-    cfg.particle_spacing_m = size / n as f64;
-    cfg.half_extent_x_m = size / 2.0;
-    cfg.half_extent_y_m = size / 2.0;
-    cfg.height_m = size;
-    cfg.flags = cfg.flags.with(Flags::GRAVITY, true);
-    let mut d = Domain::new(cfg).unwrap();
-    d.load_heightmap(flat()).unwrap();
-    d
+    still_with(dim, n, Config::default().flags.with(Flags::GRAVITY, true))
 }
 
 /// Worst |error| over the layers of the mean density (relative) and of the

@@ -59,8 +59,14 @@ pub fn flat() -> HeightField {
 /// The `still` scene: flat ground, no wind, an n×n (2D) or n×n×n (3D)
 /// block of SPH particles filling a 200 m box.
 pub fn still(dim: Dim, n: usize) -> Domain {
+    still_with(dim, n, Config::default().flags)
+}
+
+/// The `still` scene with the given flags.
+pub fn still_with(dim: Dim, n: usize, flags: windsph::Flags) -> Domain {
     let size = 200.0;
     let mut cfg = Config::default();
+    cfg.flags = flags;
     cfg.dim = dim;
     cfg.particle_spacing_m = size / n as f64;
     cfg.half_extent_x_m = size / 2.0;
