@@ -200,6 +200,20 @@ fn simulate(r: &Run, threads: u32) -> Result<Outcome, String> {
     })
 }
 
+/// The first seven columns of a results row: what the run set.
+fn settings(r: &Run) -> String {
+    format!(
+        "{}\t{}\t{}\t{}\t{}\t{}\t{}",
+        r.sweep,
+        r.label,
+        solver_name(r.solver),
+        r.per_a,
+        r.smoothing,
+        r.extent_a,
+        r.flags.0
+    )
+}
+
 fn run_all(threads: u32, only: Option<&str>) {
     println!("sweep\tlabel\tsolver\tper_a\tsmoothing\textent_a\tflags\tcrest_error\tcrest_se\trms_error\twall_per_sim_s\tparticles\tprofile");
     for r in runs() {
@@ -222,14 +236,8 @@ fn run_all(threads: u32, only: Option<&str>) {
                 );
                 let prof: Vec<String> = o.profile.iter().map(|u| format!("{u:.4}")).collect();
                 println!(
-                    "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{:.5}\t{:.5}\t{:.5}\t{:.5}\t{}\t{}",
-                    r.sweep,
-                    r.label,
-                    solver_name(r.solver),
-                    r.per_a,
-                    r.smoothing,
-                    r.extent_a,
-                    r.flags.0,
+                    "{}\t{:.5}\t{:.5}\t{:.5}\t{:.5}\t{}\t{}",
+                    settings(&r),
                     o.crest_error,
                     o.crest_se,
                     o.rms_error,
@@ -240,16 +248,7 @@ fn run_all(threads: u32, only: Option<&str>) {
             }
             Err(e) => {
                 eprintln!("failed: {e}");
-                println!(
-                    "{}\t{}\t{}\t{}\t{}\t{}\t{}\tfailed\tfailed\tfailed\tfailed\t0\t{e}",
-                    r.sweep,
-                    r.label,
-                    solver_name(r.solver),
-                    r.per_a,
-                    r.smoothing,
-                    r.extent_a,
-                    r.flags.0
-                );
+                println!("{}\tfailed\tfailed\tfailed\tfailed\t0\t{e}", settings(&r));
             }
         }
     }
