@@ -24,6 +24,9 @@
 #define WSPH_WALL_NO_SLIP 1
 
 // `WsphConfig.flags`: gravity, with hydrostatic pressure in the frozen sets.
+// With WCSPH, refused (`WSPH_ERR_INVALID_ARGUMENT`) when the column would be
+// more than 10% denser at its foot than at its top: that needs
+// `max_wind_mps` ≥ (6·g·`height_m`/(1.1⁶ − 1))^½ / 10, 27.6 m/s for 1000 m.
 #define WSPH_FLAG_GRAVITY (1 << 0)
 
 // `WsphConfig.flags`: the near-density term against clustering (default on).

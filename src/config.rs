@@ -5,6 +5,10 @@
 
 use crate::error::{finite, positive, Error, Result};
 
+/// With gravity (WCSPH), how much denser than at its top the column may be
+/// at its foot, as a fraction ([`Config::validate`]).
+pub const MAX_COLUMN_COMPRESSION: f64 = 0.10;
+
 /// Spatial dimension of the simulation. Two dimensions is an x–z vertical slice
 /// through the domain centre (y is ignored).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -84,6 +88,8 @@ pub struct Flags(pub u32);
 
 impl Flags {
     /// Gravity (9.80665 m/s² down) with hydrostatic pressure in the frozen sets.
+    /// With WCSPH, refused where the column would be more than
+    /// [`MAX_COLUMN_COMPRESSION`] denser at its foot (see [`Config::validate`]).
     pub const GRAVITY: Flags = Flags(1 << 0);
     /// The near-density term that stops particles clustering (thesis 3.1).
     pub const NEAR_DENSITY: Flags = Flags(1 << 1);
@@ -284,6 +290,9 @@ impl Config {
                 "max_wind_mps is {wmax}; at most 500"
             )));
         }
+        if self.flags.contains(Flags::GRAVITY) && self.solver == Solver::Wcsph {
+            self.check_compression()?;
+        }
         let alpha = finite("viscosity_alpha", self.viscosity_alpha)?;
         if !(0.0..=1.0).contains(&alpha) {
             return Err(Error::invalid(format!(
@@ -324,6 +333,33 @@ impl Config {
                 2.0 * self.half_extent_x_m,
                 2.0 * self.half_extent_y_m,
                 self.height_m
+            )));
+        }
+        Ok(())
+    }
+
+    /// With gravity the weakly compressible column is the Tait equation of
+    /// state's hydrostatic solution, (ρ/ρ0)⁶ = 1 + 6g(H − z)/c², with the
+    /// sound speed c = 10·`max_wind_mps` at least. Where g·H/c² is not small
+    /// the air at the foot is far denser than at the top and the flow is
+    /// nonsense (over a 1000 m column at c = 100 m/s, 38% denser; potential
+    /// flow over a semicircle then came out 97% off at the crest):
+    /// refused beyond [`MAX_COLUMN_COMPRESSION`].
+    fn check_compression(&self) -> Result<()> {
+        let g = crate::sph::G as f64;
+        let c = 10.0 * self.max_wind_mps;
+        let foot = (1.0 + 6.0 * g * self.height_m / (c * c)).powf(1.0 / 6.0) - 1.0;
+        if foot > MAX_COLUMN_COMPRESSION {
+            let grow = (1.0 + MAX_COLUMN_COMPRESSION).powi(6) - 1.0;
+            let need = (6.0 * g * self.height_m / grow).sqrt() / 10.0;
+            return Err(Error::invalid(format!(
+                "with GRAVITY, height_m = {} and max_wind_mps = {} (sound speed {c} m/s) make \
+                 the column {:.0}% denser at its foot than at its top (at most {:.0}%); \
+                 raise max_wind_mps to at least {need:.1}, lower height_m, or use DFSPH",
+                self.height_m,
+                self.max_wind_mps,
+                100.0 * foot,
+                100.0 * MAX_COLUMN_COMPRESSION
             )));
         }
         Ok(())

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use glam::{DVec3, Vec3};
-use windsph::{Config, Dim, Domain, ErrorKind, Set, Source};
+use windsph::{Config, Dim, Domain, ErrorKind, Flags, Set, Solver, Source};
 
 #[test]
 fn invalid_configuration_names_field_and_value() {
@@ -51,6 +51,37 @@ fn invalid_configuration_names_field_and_value() {
         .unwrap_err()
         .message
         .contains("dimensions is 4"));
+}
+
+/// With gravity, WCSPH's column is (ρ/ρ0)⁶ = 1 + 6gH/c² denser at its foot,
+/// c = 10·max_wind_mps: a 1000 m column at 10 m/s (c = 100 m/s) would be 38%
+/// denser and is refused, naming both fields and the least max_wind_mps
+/// that keeps it within 10%, (6gH/(1.1⁶ − 1))^½/10 = 27.6 m/s; at 30 m/s
+/// (8.7%) it is accepted, and so is DFSPH, which keeps the rest density.
+#[test]
+fn gravity_refuses_a_column_the_sound_speed_cannot_hold() {
+    let tall = |max_wind: f64, solver: Solver, gravity: bool| {
+        let mut cfg = Config::default();
+        cfg.dim = Dim::Two;
+        cfg.height_m = 1000.0;
+        cfg.max_wind_mps = max_wind;
+        cfg.solver = solver;
+        cfg.flags = cfg.flags.with(Flags::GRAVITY, gravity);
+        Domain::new(cfg)
+    };
+    let e = tall(10.0, Solver::Wcsph, true).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    for part in [
+        "height_m = 1000",
+        "max_wind_mps = 10",
+        "38% denser",
+        "at least 27.6",
+    ] {
+        assert!(e.message.contains(part), "{:?} lacks {part:?}", e.message);
+    }
+    assert!(tall(30.0, Solver::Wcsph, true).is_ok());
+    assert!(tall(10.0, Solver::Dfsph, true).is_ok());
+    assert!(tall(10.0, Solver::Wcsph, false).is_ok());
 }
 
 #[test]

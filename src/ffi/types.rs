@@ -41,6 +41,9 @@ pub const WSPH_WALL_FREE_SLIP: u32 = 0;
 pub const WSPH_WALL_NO_SLIP: u32 = 1;
 
 /// `WsphConfig.flags`: gravity, with hydrostatic pressure in the frozen sets.
+/// With WCSPH, refused (`WSPH_ERR_INVALID_ARGUMENT`) when the column would be
+/// more than 10% denser at its foot than at its top: that needs
+/// `max_wind_mps` ≥ (6·g·`height_m`/(1.1⁶ − 1))^½ / 10, 27.6 m/s for 1000 m.
 pub const WSPH_FLAG_GRAVITY: u32 = 1 << 0;
 /// `WsphConfig.flags`: the near-density term against clustering (default on).
 pub const WSPH_FLAG_NEAR_DENSITY: u32 = 1 << 1;
