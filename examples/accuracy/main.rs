@@ -52,6 +52,8 @@ struct Run {
     solver: Solver,
     extent_a: f64,
     flags: Flags,
+    /// `max_wind_mps`, which sets WCSPH's sound speed (10 ×).
+    max_wind: f64,
 }
 
 fn base() -> Run {
@@ -63,6 +65,7 @@ fn base() -> Run {
         solver: Solver::Wcsph,
         extent_a: 5.0,
         flags: Flags::DEFAULT,
+        max_wind: U as f64,
     }
 }
 
@@ -106,7 +109,6 @@ fn runs() -> Vec<Run> {
         ("near density off", Flags::NEAR_DENSITY, false),
         ("wind drive off", Flags::WIND_DRIVE, false),
         ("viscosity off", Flags::VISCOSITY, false),
-        ("gravity on", Flags::GRAVITY, true),
     ] {
         out.push(Run {
             sweep: "flags",
@@ -115,6 +117,21 @@ fn runs() -> Vec<Run> {
             ..base()
         });
     }
+    // Gravity needs a sound speed the 1000 m column can stand (the
+    // configuration refuses less): max_wind_mps 30, c = 300 m/s.
+    out.push(Run {
+        sweep: "flags",
+        label: "gravity on, max wind 30".to_string(),
+        flags: Flags::DEFAULT.with(Flags::GRAVITY, true),
+        max_wind: 30.0,
+        ..base()
+    });
+    out.push(Run {
+        sweep: "flags",
+        label: "max wind 30".to_string(),
+        max_wind: 30.0,
+        ..base()
+    });
     out
 }
 
@@ -136,7 +153,7 @@ fn simulate(r: &Run, threads: u32) -> Result<Outcome, String> {
     cfg.smoothing_ratio = r.smoothing;
     cfg.half_extent_x_m = r.extent_a * A;
     cfg.height_m = 10.0 * A;
-    cfg.max_wind_mps = U as f64;
+    cfg.max_wind_mps = r.max_wind;
     cfg.flags = r.flags;
     cfg.threads = threads;
     let hf = HeightField::from_fn(8001, 2, 1.0, -4000.0, -1.0, |x, _| {
@@ -321,7 +338,9 @@ fn report(path: &str, machine: &str) {
     md += ". Made by `cargo run --release --example accuracy -- run > docs/accuracy-runs.tsv` and \
            `cargo run --release --example accuracy -- report docs/accuracy-runs.tsv` (the runs of this table are in that file).\n\n";
     md += "Every other setting is the default (a/10, smoothing ratio 2, WCSPH, near density, \
-           wind drive and viscosity on, gravity off).\n\n";
+           wind drive and viscosity on, gravity off), except `max_wind_mps`, which is U = 10 m/s \
+           (the library's default is 30) unless the row says otherwise: it sets WCSPH's sound \
+           speed c = 10 × max_wind_mps, and with it the viscosity αcΔ/8.\n\n";
     md += "| sweep | setting | particles | cost (s per s) | crest error | profile error | u/U at z/a = 0.1, 0.5, 1, 2 |\n";
     md += "|---|---|---:|---:|---:|---:|---|\n";
     for r in &rows {
