@@ -339,19 +339,20 @@ impl Config {
     }
 
     /// With gravity the weakly compressible column is the Tait equation of
-    /// state's hydrostatic solution, (ρ/ρ0)⁶ = 1 + 6g(H − z)/c², with the
-    /// sound speed c = 10·`max_wind_mps` at least. Where g·H/c² is not small
+    /// state's hydrostatic solution, (ρ/ρ0)^(γ−1) = 1 + (γ−1)g(H − z)/c²
+    /// (γ = 7), with the sound speed c = 10·`max_wind_mps` at least. Where g·H/c² is not small
     /// the air at the foot is far denser than at the top and the flow is
     /// nonsense (over a 1000 m column at c = 100 m/s, 38% denser; potential
     /// flow over a semicircle then came out 97% off at the crest):
     /// refused beyond [`MAX_COLUMN_COMPRESSION`].
     fn check_compression(&self) -> Result<()> {
-        let g = crate::sph::G as f64;
-        let c = 10.0 * self.max_wind_mps;
-        let foot = (1.0 + 6.0 * g * self.height_m / (c * c)).powf(1.0 / 6.0) - 1.0;
+        use crate::sph::{G, GAMMA, SOUND_SPEED_PER_WIND};
+        let (g, n, per_wind) = (G as f64, GAMMA as f64 - 1.0, SOUND_SPEED_PER_WIND as f64);
+        let c = per_wind * self.max_wind_mps;
+        let foot = (1.0 + n * g * self.height_m / (c * c)).powf(1.0 / n) - 1.0;
         if foot > MAX_COLUMN_COMPRESSION {
-            let grow = (1.0 + MAX_COLUMN_COMPRESSION).powi(6) - 1.0;
-            let need = (6.0 * g * self.height_m / grow).sqrt() / 10.0;
+            let grow = (1.0 + MAX_COLUMN_COMPRESSION).powf(n) - 1.0;
+            let need = (n * g * self.height_m / grow).sqrt() / per_wind;
             return Err(Error::invalid(format!(
                 "with GRAVITY, height_m = {} and max_wind_mps = {} (sound speed {c} m/s) make \
                  the column {:.0}% denser at its foot than at its top (at most {:.0}%); \

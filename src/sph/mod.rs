@@ -27,6 +27,9 @@ pub enum Set {
 pub const GAMMA: f32 = 7.0;
 /// Standard gravity, m/s².
 pub const G: f32 = 9.806_65;
+/// Sound speed per m/s of the larger of the expected and the actual wind:
+/// a Mach number of at most 0.1.
+pub const SOUND_SPEED_PER_WIND: f32 = 10.0;
 
 /// Numbers derived from the configuration that the substep uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,10 +113,9 @@ impl Params {
     }
 
     /// Sets the sound speed from the larger of the expected and the actual
-    /// wind, so that the Mach number stays at or below 0.1, and everything
-    /// that depends on it.
+    /// wind ([`SOUND_SPEED_PER_WIND`]), and everything that depends on it.
     pub fn set_wind_speed(&mut self, speed: f32) {
-        self.c = 10.0 * self.max_wind.max(speed);
+        self.c = SOUND_SPEED_PER_WIND * self.max_wind.max(speed);
         self.b = self.rho0 * self.c * self.c / GAMMA;
         self.nu = self.alpha * self.c * self.dx / 8.0;
         self.near_k = self.near_stiffness * self.c * self.c;
