@@ -38,6 +38,14 @@
 // `WsphConfig.flags`: viscosity (default on).
 #define WSPH_FLAG_VISCOSITY (1 << 3)
 
+// `WsphConfig.flags`: the neutral atmospheric boundary layer. The global
+// wind is the wind at `reference_height_m` above ground; the ring, the lid
+// and samples outside the region carry the logarithmic profile
+// u(z) = |wind|·ln((z + z0)/z0)/ln((z_ref + z0)/z0), z0 = `roughness_length_m`;
+// the ground takes the rough wall's shear stress and an eddy viscosity
+// κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
+#define WSPH_FLAG_BOUNDARY_LAYER (1 << 4)
+
 // `WsphConfig.ghost_layout`: along the terrain normal (default).
 #define WSPH_GHOSTS_NORMAL 0
 
@@ -120,6 +128,11 @@ typedef struct WsphConfig {
   uint32_t max_solver_iterations;
   // DFSPH: mean relative density error the pressure solve stops at (default 0.001).
   double max_density_error;
+  // WSPH_FLAG_BOUNDARY_LAYER: roughness length z0 of the ground, m (default 0.03).
+  double roughness_length_m;
+  // WSPH_FLAG_BOUNDARY_LAYER: height above ground where the global wind
+  // is the wind, m (default 10).
+  double reference_height_m;
 } WsphConfig;
 
 // A named set of accuracy settings, for `wsph_config_preset`.

@@ -98,8 +98,14 @@ impl Flags {
     pub const WIND_DRIVE: Flags = Flags(1 << 2);
     /// Physical (artificial) viscosity, eq. 44.
     pub const VISCOSITY: Flags = Flags(1 << 3);
+    /// The neutral atmospheric boundary layer: the ring and the lid carry the
+    /// logarithmic profile u(z) = (u*/κ) ln((z + z0)/z0) through the global
+    /// wind at `reference_height_m`, the ground takes the rough wall's shear
+    /// stress, and an eddy viscosity κ u* (z + z0) carries it up (see
+    /// docs/physics.md). Free-slip walls only.
+    pub const BOUNDARY_LAYER: Flags = Flags(1 << 4);
     /// Every flag this library knows.
-    pub const ALL: Flags = Flags(0b1111);
+    pub const ALL: Flags = Flags(0b1_1111);
     pub const DEFAULT: Flags = Flags(Self::NEAR_DENSITY.0 | Self::WIND_DRIVE.0 | Self::VISCOSITY.0);
 
     pub fn contains(self, other: Flags) -> bool {
@@ -164,6 +170,12 @@ pub struct Config {
     /// (default 0.001); the divergence solve stops when the mean rate would
     /// make that error within one substep.
     pub max_density_error: f64,
+    /// Boundary layer: aerodynamic roughness length z0 of the ground, m
+    /// (default 0.03, open flat country).
+    pub roughness_length_m: f64,
+    /// Boundary layer: height above ground at which the global wind is the
+    /// wind, m (default 10, where weather reports measure it).
+    pub reference_height_m: f64,
 }
 
 impl Default for Config {
@@ -190,6 +202,8 @@ impl Default for Config {
             solver: Solver::Wcsph,
             max_solver_iterations: 100,
             max_density_error: 1.0e-3,
+            roughness_length_m: 0.03,
+            reference_height_m: 10.0,
         }
     }
 }
@@ -325,6 +339,7 @@ impl Config {
                 "max_density_error is {err}; it must be within (0, 0.1]"
             )));
         }
+        self.check_boundary_layer()?;
         let n = self.particle_estimate();
         if n > MAX_PARTICLES as f64 {
             return Err(Error::invalid(format!(
@@ -362,6 +377,31 @@ impl Config {
                 100.0 * foot,
                 100.0 * MAX_COLUMN_COMPRESSION
             )));
+        }
+        Ok(())
+    }
+
+    /// The boundary layer's fields, checked whether the flag is on or not.
+    fn check_boundary_layer(&self) -> Result<()> {
+        let z0 = positive("roughness_length_m", self.roughness_length_m)?;
+        if z0 > 10.0 {
+            return Err(Error::invalid(format!(
+                "roughness_length_m is {z0}; it must be within (0, 10] m"
+            )));
+        }
+        let zr = positive("reference_height_m", self.reference_height_m)?;
+        if zr <= z0 || zr > self.height_m {
+            return Err(Error::invalid(format!(
+                "reference_height_m is {zr}; it must be above roughness_length_m ({z0}) \
+                 and at most height_m ({})",
+                self.height_m
+            )));
+        }
+        if self.flags.contains(Flags::BOUNDARY_LAYER) && self.wall == Wall::NoSlip {
+            return Err(Error::invalid(
+                "wall is no-slip with BOUNDARY_LAYER; the boundary layer's rough wall needs \
+                 free slip (its shear stress replaces the no-slip wall's)",
+            ));
         }
         Ok(())
     }

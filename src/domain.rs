@@ -65,6 +65,10 @@ pub(crate) struct Sim {
     /// Distance the ring's lattice has travelled relative to the region, m
     /// (with the wind, less the region's own moves): sets the thresholds' phase.
     pub travel: DVec2,
+    /// Distance the global wind alone has carried the ring's lattice, m
+    /// (without the region's moves): with the boundary layer a layer moving
+    /// at f times the wind has travelled `travel` + (f − 1)·`wind_travel`.
+    pub wind_travel: DVec2,
     /// The stable substep found by the last substep (before any), s.
     pub next_dt: f64,
     /// DFSPH: corrections the divergence and the pressure solve took in the
@@ -104,6 +108,9 @@ impl Sim {
 
     /// Fills the footprint with the lattice, all moving with the global wind.
     pub fn fill(&mut self) {
+        // The lattice is laid at phase zero: so are the thresholds.
+        self.travel = DVec2::ZERO;
+        self.wind_travel = DVec2::ZERO;
         let c = self.center_local();
         let lattice = self.region.lattice();
         let f = &mut self.fluid;
@@ -123,7 +130,8 @@ impl Sim {
                 ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
             let height = self.params.height(agl, self.region.column_top());
             f.pos.push(Vec3::new(p.x, p.y, z + height));
-            f.vel.push(frozen_velocity(self.wind, grad));
+            let wind = self.wind * self.params.wind_factor(height);
+            f.vel.push(frozen_velocity(wind, grad));
             f.set.push(set);
             f.id.push(n as u32);
             f.agl.push(agl);
@@ -138,7 +146,7 @@ impl Sim {
         f.density = rho;
         // The warm start's pressures belong to the particles just replaced.
         f.pressure_rate.clear();
-        f.resize_work(self.params.solver);
+        f.resize_work(self.params.solver, self.params.boundary_layer());
         self.next_dt = self.params.courant_dt(self.wind.length() as f64);
         self.relay_ghosts();
         self.fluid.sort(self.params.kernels.h, self.region.dim);
@@ -200,8 +208,19 @@ impl Sim {
         let region = self.region;
         let wind = self.wind;
         let (terrain, anchor, params) = (&self.terrain, self.anchor, self.params);
-        let phase = region.phase(self.travel);
+        let (travel, drift) = (self.travel, self.wind_travel);
+        let phase = region.phase(travel);
         let top = region.column_top();
+        // With the boundary layer each layer's thresholds have their own
+        // phase (the layer's lattice moves at the profile's speed); an SPH
+        // particle takes the phase of the layer at its height.
+        let phase_at = |height: f32| {
+            if params.boundary_layer() {
+                region.layer_phase(travel, drift, params.wind_factor(height))
+            } else {
+                phase
+            }
+        };
         let ground = |p: Vec2| terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
         let frozen_rho = |agl: f32| frozen_density(&params, agl, top);
         use rayon::prelude::*;
@@ -218,21 +237,30 @@ impl Sim {
                 let xy = Vec2::new(pos.x, pos.y);
                 let rel = xy - c;
                 let shift = region.wrap_shift(rel);
-                let inside = region.inside_at(rel, phase);
+                let height = |pos: &Vec3| pos.z - ground(xy);
+                let inside = if !params.boundary_layer() {
+                    region.inside_at(rel, phase)
+                } else if *set == Set::Sph {
+                    region.inside_at(rel, phase_at(height(pos)))
+                } else {
+                    region.inside_at(rel, phase_at(params.height(*agl, top)))
+                };
                 let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
                     let p = Vec2::new(pos.x, pos.y);
-                    pos.z = ground(p) + params.height(agl, top);
-                    *vel =
-                        frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                    let height = params.height(agl, top);
+                    pos.z = ground(p) + height;
+                    let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
+                    *vel = frozen_velocity(wind * params.wind_factor(height), grad);
                 };
                 if shift != Vec2::ZERO {
                     if *set == Set::Sph {
-                        *agl = params.mass_height((pos.z - ground(xy)).max(0.0), top);
+                        *agl = params.mass_height(height(pos).max(0.0), top);
                         *set = Set::Ring;
                     }
                     pos.x += shift.x;
                     pos.y += shift.y;
-                    let now_inside = region.inside_at(Vec2::new(pos.x, pos.y) - c, phase);
+                    let at = phase_at(params.height(*agl, top));
+                    let now_inside = region.inside_at(Vec2::new(pos.x, pos.y) - c, at);
                     if *set == Set::Ring && now_inside {
                         *set = Set::Sph;
                     }
@@ -240,7 +268,7 @@ impl Sim {
                     *rho = frozen_rho(*agl);
                     return true;
                 } else if *set == Set::Sph && !inside {
-                    *agl = params.mass_height((pos.z - ground(xy)).max(0.0), top);
+                    *agl = params.mass_height(height(pos).max(0.0), top);
                     *set = Set::Ring;
                     let z = pos.z;
                     freeze(pos, vel, *agl);
@@ -458,6 +486,7 @@ impl Domain {
             wall: self.cfg.wall,
             layout: self.cfg.ghost_layout,
             travel: DVec2::ZERO,
+            wind_travel: DVec2::ZERO,
             next_dt: 0.0,
             iterations: [0; 2],
         };
@@ -523,13 +552,15 @@ impl Domain {
             // is bound by the flow speed).
             sim.next_dt = sim.next_dt.min(sim.params.courant_dt(wind.length() as f64));
             let two_d = sim.two_d();
-            let (terrain, anchor) = (&sim.terrain, sim.anchor);
+            let (terrain, anchor, params) = (&sim.terrain, sim.anchor, sim.params);
+            let top = sim.region.column_top();
             let f = &mut sim.fluid;
             for i in 0..f.len() {
                 if f.set[i] != Set::Sph || fresh {
                     let p = Vec2::new(f.pos[i].x, f.pos[i].y);
-                    f.vel[i] =
-                        frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+                    let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
+                    let factor = params.wind_factor(params.height(f.agl[i], top));
+                    f.vel[i] = frozen_velocity(wind * factor, grad);
                 }
             }
         }

@@ -80,8 +80,11 @@ impl Domain {
         let local = sim.to_local(point);
         let ground = sim.terrain.height(point.x, y);
         let rho0 = sim.params.rho0;
+        // With the boundary layer, the global wind's profile at this height.
+        let factor = sim.params.wind_factor((point.z - ground) as f32);
+        let w = sim.wind;
         let global = Sample {
-            wind: sim.wind,
+            wind: Vec3::new(w.x * factor, w.y * factor, w.z),
             density: rho0,
             turbulence: 0.0,
             gradient: [0.0; 9],

@@ -84,6 +84,88 @@ fn gravity_refuses_a_column_the_sound_speed_cannot_hold() {
     assert!(tall(10.0, Solver::Wcsph, false).is_ok());
 }
 
+/// The boundary layer's fields are checked with a message naming the
+/// field and its value, whether the flag is on or not; the no-slip wall is
+/// refused with it (its rough wall replaces the no-slip wall's stress).
+#[test]
+fn boundary_layer_fields_are_checked() {
+    let with = |z0: f64, zref: f64, on: bool| {
+        let mut cfg = Config::default();
+        cfg.roughness_length_m = z0;
+        cfg.reference_height_m = zref;
+        cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, on);
+        Domain::new(cfg)
+    };
+    for (z0, zref, part) in [
+        (0.0, 10.0, "roughness_length_m is 0"),
+        (-0.1, 10.0, "roughness_length_m is -0.1"),
+        (f64::NAN, 10.0, "roughness_length_m is NaN"),
+        (11.0, 20.0, "roughness_length_m is 11"),
+        (0.5, 0.5, "reference_height_m is 0.5"),
+        (0.03, 301.0, "reference_height_m is 301"),
+        (0.03, f64::INFINITY, "reference_height_m is inf"),
+    ] {
+        for on in [false, true] {
+            let e = with(z0, zref, on).unwrap_err();
+            assert_eq!(e.kind, ErrorKind::InvalidArgument);
+            assert!(e.message.contains(part), "{:?} lacks {part:?}", e.message);
+        }
+    }
+    assert!(with(0.03, 10.0, true).is_ok());
+    assert!(with(2.0, 300.0, true).is_ok());
+    let mut cfg = Config::default();
+    cfg.wall = windsph::Wall::NoSlip;
+    cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, true);
+    let e = Domain::new(cfg.clone()).unwrap_err();
+    assert!(e.message.contains("no-slip"), "{:?}", e.message);
+    cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, false);
+    assert!(Domain::new(cfg).is_ok());
+}
+
+/// With the boundary layer the ring and samples outside the region carry
+/// the log profile through the global wind at the reference height; without
+/// it they carry the global wind at every height.
+#[test]
+fn boundary_layer_profile_outside_the_region_and_in_the_ring() {
+    let run = |on: bool| {
+        let mut cfg = Config::default();
+        cfg.dim = Dim::Two;
+        cfg.particle_spacing_m = 10.0;
+        cfg.half_extent_x_m = 200.0;
+        cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, on);
+        let mut d = Domain::new(cfg).unwrap();
+        d.load_heightmap(flat()).unwrap();
+        d.set_center(0.0, 0.0).unwrap();
+        d.set_global_wind(Vec3::new(8.0, 0.0, 0.5)).unwrap();
+        d
+    };
+    let law = |z: f64| 8.0 * ((z + 0.03) / 0.03f64).ln() / (10.03f64 / 0.03).ln();
+    let d = run(true);
+    for z in [10.0, 50.0, 400.0] {
+        // Outside the footprint (and above the column at 400 m): the
+        // profile, with the global wind's vertical part.
+        let s = d.sample(DVec3::new(3000.0, 0.0, z)).unwrap();
+        assert_eq!(s.source, Source::Global);
+        assert!(
+            (s.wind.x as f64 - law(z)).abs() < 1e-4 * law(z),
+            "{z}: {:?}",
+            s.wind
+        );
+        assert_eq!(s.wind.z, 0.5);
+    }
+    // In the ring (x = 215 m, beyond the 200 m region), before any step.
+    let s = d.sample(DVec3::new(215.0, 0.0, 50.0)).unwrap();
+    assert_eq!(s.source, Source::Inflow);
+    assert!(
+        (s.wind.x as f64 - law(50.0)).abs() < 0.05 * law(50.0),
+        "{:?}",
+        s.wind
+    );
+    let d = run(false);
+    let s = d.sample(DVec3::new(3000.0, 0.0, 50.0)).unwrap();
+    assert_eq!(s.wind.x, 8.0);
+}
+
 #[test]
 fn calls_before_terrain_and_bad_arguments() {
     let mut d = Domain::new(Config::default()).unwrap();

@@ -1,13 +1,14 @@
 //! Particle count and mass of the SPH, ring and lid sets are exactly constant
 //! while the wind blows from any direction and while the domain moves; every
 //! particle id is present exactly once; the SPH set's count varies by less
-//! than 2%; with either solver.
+//! than 2%; with either solver, and with the boundary layer, whose ring
+//! layers move at their own speeds.
 
 mod common;
 
 use common::*;
 use glam::Vec3;
-use windsph::{Config, Domain, HeightField, Set, Solver, Stats};
+use windsph::{Config, Domain, Flags, HeightField, Set, Solver, Stats};
 
 /// Rolling terrain, so that heights above ground matter when particles wrap.
 fn hills() -> HeightField {
@@ -17,9 +18,15 @@ fn hills() -> HeightField {
     .unwrap()
 }
 
-fn small_domain(solver: Solver) -> Domain {
+fn small_domain(solver: Solver, boundary_layer: bool) -> Domain {
     let mut cfg = Config::default();
     cfg.solver = solver;
+    if boundary_layer {
+        // As docs/physics.md advises: the artificial viscosity would flatten
+        // the profile, and the SPH layers would outrun the ring's.
+        cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, true);
+        cfg.flags = cfg.flags.with(Flags::VISCOSITY, false);
+    }
     cfg.particle_spacing_m = 10.0;
     cfg.half_extent_x_m = 50.0;
     cfg.half_extent_y_m = 50.0;
@@ -68,14 +75,24 @@ fn assert_mass(s: &Stats, m0: f64) {
 fn wind_from_every_direction() {
     // About 77 s of flow each: 5000 WCSPH substeps, 400 DFSPH ones.
     for (solver, substeps) in [(Solver::Wcsph, 5000), (Solver::Dfsph, 400)] {
-        every_direction(solver, substeps);
+        every_direction(solver, false, substeps);
     }
 }
 
-fn every_direction(solver: Solver, substeps: usize) {
+/// With the boundary layer each ring layer moves at the profile's speed at
+/// its height (from 0.88 to 1.43 times the 10 m wind here) and has its own
+/// thresholds: count, mass and ids stay exact, and the SPH count within one
+/// plane per layer.
+#[test]
+fn boundary_layer_from_every_direction_and_moving() {
+    every_direction(Solver::Wcsph, true, 5000);
+    moving(Solver::Wcsph, true);
+}
+
+fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
     for k in 0..8 {
         let dir = (k as f32 * 45.0).to_radians();
-        let mut d = small_domain(solver);
+        let mut d = small_domain(solver, boundary_layer);
         d.set_global_wind(Vec3::new(12.0 * dir.sin(), 12.0 * dir.cos(), 0.0))
             .unwrap();
         let s0 = d.stats();
@@ -97,14 +114,30 @@ fn every_direction(solver: Solver, substeps: usize) {
             k * 45,
             100.0 * spread
         );
-        // Particles cross the threshold one by one (each at its own offset)
-        // as the flow carries them; the count varies by less than 2%.
-        assert!(
-            spread < 0.02,
-            "{solver:?}, wind toward {}°: SPH count varies by {:.2}%",
-            k * 45,
-            100.0 * spread
-        );
+        if boundary_layer {
+            // Each layer has its own thresholds, and a particle the flow
+            // lifts or lowers into another layer's band leaves on that
+            // layer's schedule: each of the 10 layers may be up to one plane
+            // (10 particles) ahead of or behind its entries, per axis the
+            // wind crosses.
+            let axes = if k % 2 == 0 { 1.0 } else { 2.0 };
+            let off = (hi - sph0).max(sph0 - lo);
+            assert!(
+                off <= 10.0 * 10.0 * axes,
+                "{solver:?}, wind toward {}°: SPH count off by {off}",
+                k * 45
+            );
+        } else {
+            // Particles cross the threshold one by one (each at its own
+            // offset) as the flow carries them; the count varies by less
+            // than 2%.
+            assert!(
+                spread < 0.02,
+                "{solver:?}, wind toward {}°: SPH count varies by {:.2}%",
+                k * 45,
+                100.0 * spread
+            );
+        }
         // The flow carried particles out through the ring and others in:
         // SPH particles of the start left the set.
         let last = sph_ids(&d);
@@ -120,12 +153,12 @@ fn every_direction(solver: Solver, substeps: usize) {
 #[test]
 fn moving_the_domain_one_kilometre_in_one_hundred_steps() {
     for solver in [Solver::Wcsph, Solver::Dfsph] {
-        moving(solver);
+        moving(solver, false);
     }
 }
 
-fn moving(solver: Solver) {
-    let mut d = small_domain(solver);
+fn moving(solver: Solver, boundary_layer: bool) {
+    let mut d = small_domain(solver, boundary_layer);
     d.set_global_wind(Vec3::new(8.0, -5.0, 0.0)).unwrap();
     let s0 = d.stats();
     let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);

@@ -109,6 +109,8 @@ fn runs() -> Vec<Run> {
         ("near density off", Flags::NEAR_DENSITY, false),
         ("wind drive off", Flags::WIND_DRIVE, false),
         ("viscosity off", Flags::VISCOSITY, false),
+        // Not potential flow: its error is the profile's, its cost the point.
+        ("boundary layer on", Flags::BOUNDARY_LAYER, true),
     ] {
         out.push(Run {
             sweep: "flags",
@@ -338,9 +340,11 @@ fn report(path: &str, machine: &str) {
     md += ". Made by `cargo run --release --example accuracy -- run > docs/accuracy-runs.tsv` and \
            `cargo run --release --example accuracy -- report docs/accuracy-runs.tsv` (the runs of this table are in that file).\n\n";
     md += "Every other setting is the default (a/10, smoothing ratio 2, WCSPH, near density, \
-           wind drive and viscosity on, gravity off), except `max_wind_mps`, which is U = 10 m/s \
+           wind drive and viscosity on, gravity and boundary layer off), except `max_wind_mps`, which is U = 10 m/s \
            (the library's default is 30) unless the row says otherwise: it sets WCSPH's sound \
-           speed c = 10 × max_wind_mps, and with it the viscosity αcΔ/8.\n\n";
+           speed c = 10 × max_wind_mps, and with it the viscosity αcΔ/8. The boundary layer's row \
+           is not potential flow (its wind is the log profile, 10 m/s at 10 m): its errors \
+           measure the profile's departure from potential flow, and its cost is the point.\n\n";
     md += "| sweep | setting | particles | cost (s per s) | crest error | profile error | u/U at z/a = 0.1, 0.5, 1, 2 |\n";
     md += "|---|---|---:|---:|---:|---:|---|\n";
     for r in &rows {

@@ -86,6 +86,15 @@ impl Region {
         }
     }
 
+    /// The phase of a layer whose frozen particles move at `factor` times
+    /// the global wind (the boundary layer's profile), after the lattice
+    /// moving with the wind has travelled `travel` relative to the region,
+    /// `wind_travel` of it with the wind: each layer's lattice travels its
+    /// own distance with the wind, and its thresholds step back with it.
+    pub fn layer_phase(&self, travel: glam::DVec2, wind_travel: glam::DVec2, factor: f32) -> Vec2 {
+        self.phase(travel + wind_travel * (factor as f64 - 1.0))
+    }
+
     /// Whether a point lies inside the SPH region whose thresholds are
     /// shifted by `phase`.
     #[inline]

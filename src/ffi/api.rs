@@ -91,6 +91,8 @@ fn c_config(c: &Config) -> WsphConfig {
         },
         max_solver_iterations: c.max_solver_iterations,
         max_density_error: c.max_density_error,
+        roughness_length_m: c.roughness_length_m,
+        reference_height_m: c.reference_height_m,
     }
 }
 
@@ -214,6 +216,8 @@ fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
         solver,
         max_solver_iterations: c.max_solver_iterations,
         max_density_error: c.max_density_error,
+        roughness_length_m: c.roughness_length_m,
+        reference_height_m: c.reference_height_m,
     })
 }
 

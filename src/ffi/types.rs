@@ -51,6 +51,13 @@ pub const WSPH_FLAG_NEAR_DENSITY: u32 = 1 << 1;
 pub const WSPH_FLAG_WIND_DRIVE: u32 = 1 << 2;
 /// `WsphConfig.flags`: viscosity (default on).
 pub const WSPH_FLAG_VISCOSITY: u32 = 1 << 3;
+/// `WsphConfig.flags`: the neutral atmospheric boundary layer. The global
+/// wind is the wind at `reference_height_m` above ground; the ring, the lid
+/// and samples outside the region carry the logarithmic profile
+/// u(z) = |wind|·ln((z + z0)/z0)/ln((z_ref + z0)/z0), z0 = `roughness_length_m`;
+/// the ground takes the rough wall's shear stress and an eddy viscosity
+/// κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
+pub const WSPH_FLAG_BOUNDARY_LAYER: u32 = 1 << 4;
 
 /// `WsphConfig.ghost_layout`: along the terrain normal (default).
 pub const WSPH_GHOSTS_NORMAL: u32 = 0;
@@ -138,6 +145,11 @@ pub struct WsphConfig {
     pub max_solver_iterations: u32,
     /// DFSPH: mean relative density error the pressure solve stops at (default 0.001).
     pub max_density_error: f64,
+    /// WSPH_FLAG_BOUNDARY_LAYER: roughness length z0 of the ground, m (default 0.03).
+    pub roughness_length_m: f64,
+    /// WSPH_FLAG_BOUNDARY_LAYER: height above ground where the global wind
+    /// is the wind, m (default 10).
+    pub reference_height_m: f64,
 }
 
 /// The air at one point.

@@ -54,8 +54,10 @@ enum Solve {
 /// One substep of at most `max_dt`.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     let tolerance = sim.params.max_density_error as f64;
-    // 1. Density, near pressure and the factors α_i, over fluid and ghosts.
+    // 1. Density, near pressure and the factors α_i, over fluid and ghosts;
+    //    with the boundary layer, every particle's height above ground.
     solver::density::<true>(sim);
+    solver::heights(sim);
     // 2. Ghosts: velocity and density from their mirrored interpolation points.
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 3. Divergence solve: the density rate that would make the tolerated
@@ -237,9 +239,11 @@ fn correct(sim: &mut Sim) {
     let vol = p.mass / p.rho0;
     let c = sim.center_local();
     let region = sim.region;
-    let phase = region.phase(sim.travel);
+    let (travel, drift) = (sim.travel, sim.wind_travel);
+    let phase = region.phase(travel);
     let f = &mut sim.fluid;
     let (pos, set, s, ghost) = (&f.pos, &f.set, &f.pressure, &f.accel);
+    let above = &f.above;
     let (grid, nbrs) = (&f.grid, &f.neighbours);
     f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
         if set[i] != Set::Sph {
@@ -251,6 +255,11 @@ fn correct(sim: &mut Sim) {
             gs += k.poly6_grad(rij, r2) * (si + s[j]);
         });
         gs = gs * vol + ghost[i] * si;
-        *v -= gs * region.blend(Vec2::new(xi.x, xi.y) - c, phase);
+        let at = if p.boundary_layer() {
+            region.layer_phase(travel, drift, p.wind_factor(above[i]))
+        } else {
+            phase
+        };
+        *v -= gs * region.blend(Vec2::new(xi.x, xi.y) - c, at);
     });
 }

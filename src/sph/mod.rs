@@ -30,6 +30,8 @@ pub const G: f32 = 9.806_65;
 /// Sound speed per m/s of the larger of the expected and the actual wind:
 /// a Mach number of at most 0.1.
 pub const SOUND_SPEED_PER_WIND: f32 = 10.0;
+/// Von Kármán's constant of the logarithmic wall law.
+pub const KARMAN: f32 = 0.41;
 
 /// Numbers derived from the configuration that the substep uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,6 +62,14 @@ pub struct Params {
     pub max_solver_iterations: u32,
     /// DFSPH: mean relative density error the pressure solve stops at.
     pub max_density_error: f32,
+    /// Boundary layer: roughness length z0, m (0 when the flag is off).
+    pub z0: f32,
+    /// Boundary layer: 1 / ln((z_ref + z0)/z0), so that the profile's wind
+    /// is the global wind at the reference height.
+    pub log_ref: f32,
+    /// Boundary layer: eddy viscosity per metre of height, κ·u*, m/s, with
+    /// u* = κ·|wind|·`log_ref` (set with the wind).
+    pub eddy_rate: f32,
     max_wind: f32,
     alpha: f32,
     near_stiffness: f32,
@@ -96,6 +106,9 @@ impl Params {
             solver: cfg.solver,
             max_solver_iterations: cfg.max_solver_iterations,
             max_density_error: cfg.max_density_error as f32,
+            z0: 0.0,
+            log_ref: 1.0,
+            eddy_rate: 0.0,
             max_wind: cfg.max_wind_mps as f32,
             alpha: if cfg.flags.contains(Flags::VISCOSITY) {
                 cfg.viscosity_alpha as f32
@@ -108,8 +121,36 @@ impl Params {
                 0.0
             },
         };
+        if cfg.flags.contains(Flags::BOUNDARY_LAYER) {
+            let z0 = cfg.roughness_length_m;
+            p.z0 = z0 as f32;
+            p.log_ref = (1.0 / ((cfg.reference_height_m + z0) / z0).ln()) as f32;
+        }
         p.set_wind_speed(0.0);
         p
+    }
+
+    /// Whether the boundary layer is on.
+    #[inline(always)]
+    pub fn boundary_layer(&self) -> bool {
+        self.z0 != 0.0
+    }
+
+    /// The wind at `height` above ground over the wind at the reference
+    /// height: ln((z + z0)/z0)·`log_ref` with the boundary layer, else 1.
+    #[inline]
+    pub fn wind_factor(&self, height: f32) -> f32 {
+        if self.z0 == 0.0 {
+            return 1.0;
+        }
+        ((height.max(0.0) + self.z0) / self.z0).ln() * self.log_ref
+    }
+
+    /// Eddy viscosity at `height` above ground, κ·u*·(z + z0), m²/s (0
+    /// without the boundary layer).
+    #[inline(always)]
+    pub fn eddy_viscosity(&self, height: f32) -> f32 {
+        self.eddy_rate * (height.max(0.0) + self.z0)
     }
 
     /// Sets the sound speed from the larger of the expected and the actual
@@ -119,6 +160,10 @@ impl Params {
         self.b = self.rho0 * self.c * self.c / GAMMA;
         self.nu = self.alpha * self.c * self.dx / 8.0;
         self.near_k = self.near_stiffness * self.c * self.c;
+        if self.boundary_layer() {
+            let u_star = KARMAN * speed * self.log_ref;
+            self.eddy_rate = KARMAN * u_star;
+        }
     }
 
     /// The stable substep for particles no faster than `speed`, before the
@@ -245,6 +290,9 @@ pub struct Fluid {
     /// Acceleration of the SPH set; in the DFSPH step, while a solve runs,
     /// the sum Σ_j V_j ∇W_ij over the particle's ghosts instead.
     pub accel: Vec<Vec3>,
+    /// Boundary layer only (empty otherwise): every fluid particle's height
+    /// above the ground at the start of the substep, m.
+    pub above: Vec<f32>,
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
@@ -291,6 +339,7 @@ impl Fluid {
             + self.near.capacity() * 4
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
+            + self.above.capacity() * 4
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
             + self.pressure_rate.capacity() * 4
@@ -304,9 +353,11 @@ impl Fluid {
             + self.scratch_u.capacity() * 4
     }
 
-    /// Sizes the per-substep arrays (those of DFSPH only for DFSPH).
-    pub fn resize_work(&mut self, solver: Solver) {
+    /// Sizes the per-substep arrays (those of DFSPH only for DFSPH, of the
+    /// boundary layer only with it).
+    pub fn resize_work(&mut self, solver: Solver, boundary_layer: bool) {
         let n = self.len();
+        self.above.resize(if boundary_layer { n } else { 0 }, 0.0);
         self.pressure.resize(n, 0.0);
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);

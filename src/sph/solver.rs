@@ -27,15 +27,19 @@ const CHUNK: usize = 4096;
 /// One substep of at most `max_dt` seconds.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 1. Density: poly6 number density over fluid and ghosts (eqs. 39–40),
-    //    and the near pressure of the anti-clustering term.
+    //    and the near pressure of the anti-clustering term; with the
+    //    boundary layer, every particle's height above ground.
     density::<false>(sim);
+    heights(sim);
     // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
     pressure(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 4. Forces: symmetric pressure (eq. 41), near pressure, viscosity
-    //    (eq. 44), body forces; blended in as a particle enters the region.
+    //    (eq. 44; with the boundary layer plus its eddy viscosity), the
+    //    rough wall's stress, body forces; blended in as a particle enters
+    //    the region.
     let drive = wind_drive(sim);
     forces::<true>(sim, drive);
     // 5. Time step: sound speed (CFL), acceleration and viscosity limits.
@@ -43,7 +47,8 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     sim.next_dt = stable;
     // 6. Integrate the SPH set (symplectic Euler), with swept terrain collision.
     let mut finite = integrate(sim, dt as f32, true);
-    // 7. Frozen sets move with the global wind at their stored height above ground.
+    // 7. Frozen sets move with the global wind (with the boundary layer, its
+    //    profile) at their stored height above ground.
     finite &= advect_frozen(sim, dt as f32);
     // 8. Set changes at the inflow threshold; wrap at the footprint's edge.
     sim.exchange_sets();
@@ -155,6 +160,26 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
     }
 }
 
+/// With the boundary layer, every fluid particle's height above the ground
+/// (frozen ones: their stored height); nothing without it.
+pub(super) fn heights(sim: &mut Sim) {
+    if !sim.params.boundary_layer() {
+        return;
+    }
+    let (terrain, anchor, params) = (&sim.terrain, sim.anchor, sim.params);
+    let top = sim.region.column_top();
+    let f = &mut sim.fluid;
+    let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
+    f.above.par_iter_mut().enumerate().for_each(|(i, z)| {
+        *z = if set[i] == Set::Sph {
+            let x = pos[i];
+            x.z - terrain.height(anchor.x + x.x as f64, anchor.y + x.y as f64) as f32
+        } else {
+            params.height(agl[i], top)
+        };
+    });
+}
+
 pub(super) fn pressure(sim: &mut Sim) {
     let p = sim.params;
     let top = sim.region.column_top();
@@ -179,12 +204,18 @@ pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
         return Vec3::ZERO;
     }
     let mut parts = std::mem::take(&mut sim.fluid.partial_sums);
-    let f = &sim.fluid;
+    let (f, p) = (&sim.fluid, sim.params);
+    let abl = p.boundary_layer();
+    // With the boundary layer the target is the profile at each particle's
+    // height: the mean of (factor − 1)·wind is added to the global wind.
     let (sum, n) = chunked_sum(f.len(), &mut parts, |i| {
-        if f.set[i] == Set::Sph {
-            (f.vel[i].as_dvec3(), 1usize)
-        } else {
+        if f.set[i] != Set::Sph {
             (DVec3::ZERO, 0)
+        } else if abl {
+            let extra = sim.wind * (p.wind_factor(f.above[i]) - 1.0);
+            ((f.vel[i] - extra).as_dvec3(), 1usize)
+        } else {
+            (f.vel[i].as_dvec3(), 1usize)
         }
     });
     sim.fluid.partial_sums = parts;
@@ -200,14 +231,28 @@ pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
 /// neighbour scan; without (DFSPH, whose solves add pressure) the others
 /// only, over the neighbours the density pass marked.
 pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
+    if sim.params.boundary_layer() {
+        forces_with::<PRESSURE, true>(sim, drive);
+    } else {
+        forces_with::<PRESSURE, false>(sim, drive);
+    }
+}
+
+/// [`forces`]; with `EDDY` (the boundary layer) the viscosity of a pair is
+/// the mean of the two particles' ν + κ u* (z + z0), and particles near the
+/// ground take the rough wall's stress ([`wall_stress`]).
+fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec3) {
     let p: Params = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
     let spiky = p.pressure_kernel == PressureKernel::Spiky;
-    let visc_on = p.nu != 0.0;
+    let visc_on = EDDY || p.nu != 0.0;
     let body = drive + Vec3::new(0.0, 0.0, -p.gravity);
     let c = sim.center_local();
     let region = sim.region;
+    let (travel, drift) = (sim.travel, sim.wind_travel);
+    let phase = region.phase(travel);
+    let (terrain, anchor, two_d) = (&sim.terrain, sim.anchor, sim.two_d());
     let f = &mut sim.fluid;
     let (pos, vel, set, rho, pr, near, grid) = (
         &f.pos,
@@ -218,8 +263,7 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         &f.near,
         &f.grid,
     );
-    let nbrs = &f.neighbours;
-    let phase = region.phase(sim.travel);
+    let (nbrs, above) = (&f.neighbours, &f.above);
     let close = &f.near_ground;
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
@@ -230,6 +274,11 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         let (xi, vi, ri) = (pos[i], vel[i], rho[i]);
         let pi = pr[i] / (ri * ri);
         let ni = near[i] / (ri * ri);
+        let nu_i = if EDDY {
+            p.nu + p.eddy_viscosity(above[i])
+        } else {
+            0.0
+        };
         let (mut ap, mut av) = (Vec3::ZERO, Vec3::ZERO);
         let each = |j: usize, rij: Vec3, r2: f32| {
             if j == i {
@@ -244,7 +293,13 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
                 ap += nk.spiky_grad(rij, r) * (ni + near[j] / rj2);
             }
             if visc_on {
-                av += (vel[j] - vi) * (k.visc_laplacian(r) / rho[j]);
+                let w = k.visc_laplacian(r) / rho[j];
+                if EDDY {
+                    let pair = 0.5 * (nu_i + p.nu + p.eddy_viscosity(above[j]));
+                    av += (vel[j] - vi) * (w * pair);
+                } else {
+                    av += (vel[j] - vi) * w;
+                }
             }
         };
         // DFSPH's density pass leaves the neighbours marked; WCSPH scans
@@ -259,6 +314,8 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
         ap *= p.mass;
         av *= p.mass;
         if close[i] == 1 {
+            // A ghost pair takes the particle's own viscosity.
+            let nu_ghost = if EDDY { nu_i } else { 1.0 };
             g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
                 let r = r2.sqrt();
                 let (mj, rj) = (g.mass[j], g.density[j]);
@@ -270,13 +327,60 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
                     ap += nk.spiky_grad(rij, r) * (mj * ni);
                 }
                 if visc_on {
-                    av += (g.vel[j] - vi) * (mj * k.visc_laplacian(r) / rj);
+                    av += (g.vel[j] - vi) * (mj * k.visc_laplacian(r) * nu_ghost / rj);
                 }
             });
         }
-        let a = -ap + av * (p.nu * p.rho0 / ri) + body;
-        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, phase);
+        let (visc, at) = if EDDY {
+            let wall = if close[i] == 1 {
+                wall_stress(&p, terrain, anchor, two_d, xi, vi)
+            } else {
+                Vec3::ZERO
+            };
+            let at = region.layer_phase(travel, drift, p.wind_factor(above[i]));
+            (av * (p.rho0 / ri) + wall, at)
+        } else {
+            (av * (p.nu * p.rho0 / ri), phase)
+        };
+        let a = -ap + visc + body;
+        *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, at);
     });
+}
+
+/// The rough wall's shear stress on a particle at `x` moving at `v`, as an
+/// acceleration: the log law at the particle's distance d from the surface
+/// gives the friction velocity u* = κ |v_t| / ln((d + z0)/z0) of its
+/// tangential velocity v_t, and the stress ρ u*² is shared among the
+/// particles within two spacings of the surface by the weight
+/// w(d) = (1 − d/2Δ)/Δ, whose sum over a column of lattice layers
+/// (d = Δ/2, 3Δ/2) times Δ is 1: the column takes ρ u*² per unit area.
+/// The log law's distance is at least Δ/4, so that a particle pressed onto
+/// the surface does not take an unbounded stress.
+#[inline]
+fn wall_stress(
+    p: &Params,
+    terrain: &crate::terrain::HeightField,
+    anchor: glam::DVec2,
+    two_d: bool,
+    x: Vec3,
+    v: Vec3,
+) -> Vec3 {
+    let (wx, wy) = (anchor.x + x.x as f64, anchor.y + x.y as f64);
+    let n = ghost::surface_normal(terrain, wx, wy, two_d).as_vec3();
+    let d = (x.z - terrain.height(wx, wy) as f32) * n.z;
+    let reach = 2.0 * p.dx;
+    if d >= reach {
+        return Vec3::ZERO;
+    }
+    let vt = v - n * v.dot(n);
+    let speed = vt.length();
+    if speed == 0.0 {
+        return Vec3::ZERO;
+    }
+    let log = ((d.max(0.25 * p.dx) + p.z0) / p.z0).ln();
+    let u_star = crate::sph::KARMAN * speed / log;
+    let weight = (1.0 - d.max(0.0) / reach) / p.dx;
+    -vt * (u_star * u_star * weight / speed)
 }
 
 /// Kernel gradient of the pressure force: poly6's own gradient (the density
@@ -315,8 +419,11 @@ pub(super) fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
     if amax > 0.0 {
         dt = dt.min(0.25 * (dx / amax).sqrt());
     }
-    if p.nu > 0.0 {
-        dt = dt.min(0.125 * dx * dx / p.nu as f64);
+    // With the boundary layer the largest viscosity is the lid's top's.
+    let lid_top = (sim.region.layers + sim.region.lid_layers) as f32 * p.dx;
+    let nu = p.nu + p.eddy_viscosity(lid_top);
+    if nu > 0.0 {
+        dt = dt.min(0.125 * dx * dx / nu as f64);
     }
     if !dt.is_finite() || dt <= 0.0 {
         dt = p.courant_dt(0.0);
@@ -388,6 +495,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
     let two_d = sim.two_d();
     let step = Vec2::new(wind.x, wind.y) * dt;
     sim.travel += step.as_dvec2();
+    sim.wind_travel += step.as_dvec2();
     let (params, top) = (sim.params, sim.region.column_top());
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
@@ -398,10 +506,14 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
             if set[i] == Set::Sph {
                 return true;
             }
-            let p = Vec2::new(x.x, x.y) + step;
+            // With the boundary layer each layer moves at its profile's speed.
+            let height = params.height(agl[i], top);
+            let factor = params.wind_factor(height);
+            let p = Vec2::new(x.x, x.y) + step * factor;
             let ground = terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-            *x = Vec3::new(p.x, p.y, ground + params.height(agl[i], top));
-            *v = frozen_velocity(wind, ghost::terrain_gradient(terrain, anchor, p, two_d));
+            *x = Vec3::new(p.x, p.y, ground + height);
+            let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
+            *v = frozen_velocity(wind * factor, grad);
             x.is_finite()
         })
         .reduce(|| true, |a, b| a && b)
@@ -428,4 +540,49 @@ pub(crate) fn chunked_sum(
     parts
         .iter()
         .fold((DVec3::ZERO, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{Config, Dim, Flags};
+    use crate::terrain::HeightField;
+
+    /// Over flat ground, a column of lattice layers moving at the log law's
+    /// speeds takes the stress ρ u*² per unit area: Σ ρ V_k a_k / area
+    /// over the layers equals ρ u*² to rounding, whatever the speed.
+    #[test]
+    fn the_rough_wall_takes_the_log_laws_stress() {
+        let mut cfg = Config::default();
+        cfg.dim = Dim::Two;
+        cfg.particle_spacing_m = 5.0;
+        cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, true);
+        let p = Params::new(&cfg);
+        let flat = HeightField::new(vec![0.0; 4], 2, 2, 1000.0, 1000.0, -500.0, -500.0).unwrap();
+        let (dx, z0) = (p.dx, p.z0);
+        for u_star in [0.2f32, 0.7, 1.5] {
+            let mut stress = 0.0f32;
+            for k in 0..6 {
+                let z = (k as f32 + 0.5) * dx;
+                let u = u_star / crate::sph::KARMAN * ((z + z0) / z0).ln();
+                let a = wall_stress(
+                    &p,
+                    &flat,
+                    glam::DVec2::ZERO,
+                    true,
+                    Vec3::new(0.0, 0.0, z),
+                    Vec3::new(u, 0.0, 0.0),
+                );
+                assert_eq!((a.y, a.z), (0.0, 0.0));
+                // ρ V a per unit area (2D: V = Δ² per unit depth, over a
+                // column Δ wide), over ρ.
+                stress -= a.x * dx;
+            }
+            let want = u_star * u_star;
+            assert!(
+                (stress - want).abs() < 1e-5 * want,
+                "u* {u_star}: {stress} against {want}"
+            );
+        }
+    }
 }
