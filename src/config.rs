@@ -381,7 +381,8 @@ impl Config {
         Ok(())
     }
 
-    /// The boundary layer's fields, checked whether the flag is on or not.
+    /// The boundary layer's fields: their values whether the flag is on or
+    /// not, the reference height within the column only when it is on.
     fn check_boundary_layer(&self) -> Result<()> {
         let z0 = positive("roughness_length_m", self.roughness_length_m)?;
         if z0 > 10.0 {
@@ -390,14 +391,20 @@ impl Config {
             )));
         }
         let zr = positive("reference_height_m", self.reference_height_m)?;
-        if zr <= z0 || zr > self.height_m {
+        if zr <= z0 {
             return Err(Error::invalid(format!(
-                "reference_height_m is {zr}; it must be above roughness_length_m ({z0}) \
-                 and at most height_m ({})",
+                "reference_height_m is {zr}; it must be above roughness_length_m ({z0})"
+            )));
+        }
+        let on = self.flags.contains(Flags::BOUNDARY_LAYER);
+        if on && zr > self.height_m {
+            return Err(Error::invalid(format!(
+                "reference_height_m is {zr}; with BOUNDARY_LAYER it must be at most \
+                 height_m ({})",
                 self.height_m
             )));
         }
-        if self.flags.contains(Flags::BOUNDARY_LAYER) && self.wall == Wall::NoSlip {
+        if on && self.wall == Wall::NoSlip {
             return Err(Error::invalid(
                 "wall is no-slip with BOUNDARY_LAYER; the boundary layer's rough wall needs \
                  free slip (its shear stress replaces the no-slip wall's)",

@@ -85,8 +85,9 @@ fn gravity_refuses_a_column_the_sound_speed_cannot_hold() {
 }
 
 /// The boundary layer's fields are checked with a message naming the
-/// field and its value, whether the flag is on or not; the no-slip wall is
-/// refused with it (its rough wall replaces the no-slip wall's stress).
+/// field and its value, whether the flag is on or not (the reference height
+/// against the column only when it is on); the no-slip wall is refused with
+/// it (its rough wall replaces the no-slip wall's stress).
 #[test]
 fn boundary_layer_fields_are_checked() {
     let with = |z0: f64, zref: f64, on: bool| {
@@ -102,7 +103,6 @@ fn boundary_layer_fields_are_checked() {
         (f64::NAN, 10.0, "roughness_length_m is NaN"),
         (11.0, 20.0, "roughness_length_m is 11"),
         (0.5, 0.5, "reference_height_m is 0.5"),
-        (0.03, 301.0, "reference_height_m is 301"),
         (0.03, f64::INFINITY, "reference_height_m is inf"),
     ] {
         for on in [false, true] {
@@ -111,6 +111,15 @@ fn boundary_layer_fields_are_checked() {
             assert!(e.message.contains(part), "{:?} lacks {part:?}", e.message);
         }
     }
+    // Above the 300 m column: refused only when the boundary layer uses it.
+    let e = with(0.03, 301.0, true).unwrap_err();
+    assert!(
+        e.message.contains("reference_height_m is 301"),
+        "{:?}",
+        e.message
+    );
+    assert!(e.message.contains("height_m (300)"), "{:?}", e.message);
+    assert!(with(0.03, 301.0, false).is_ok());
     assert!(with(0.03, 10.0, true).is_ok());
     assert!(with(2.0, 300.0, true).is_ok());
     let mut cfg = Config::default();
