@@ -180,6 +180,22 @@ fn create_checks_pointers_struct_size_and_fields() {
         WSPH_ERR_INVALID_ARGUMENT,
         "unknown bits",
     );
+    let mut bad = c;
+    bad.flags |= WSPH_FLAG_BOUNDARY_LAYER;
+    bad.roughness_length_m = f64::NAN;
+    expect(
+        unsafe { wsph_domain_create(&bad, &mut out) },
+        WSPH_ERR_INVALID_ARGUMENT,
+        "roughness_length_m is NaN",
+    );
+    let mut bad = c;
+    bad.flags |= WSPH_FLAG_BOUNDARY_LAYER;
+    bad.wall = WSPH_WALL_NO_SLIP;
+    expect(
+        unsafe { wsph_domain_create(&bad, &mut out) },
+        WSPH_ERR_INVALID_ARGUMENT,
+        "no-slip with BOUNDARY_LAYER",
+    );
     assert_eq!(out, sentinel, "out is written only on success");
     unsafe { wsph_domain_destroy(null_mut()) };
 }
