@@ -162,11 +162,14 @@ fn boundary_layer_profile_outside_the_region_and_in_the_ring() {
         );
         assert_eq!(s.wind.z, 0.5);
     }
-    // In the ring (x = 215 m, beyond the 200 m region), before any step.
+    // In the ring (x = 215 m, beyond the 200 m region), before any step:
+    // the particles carry the profile exactly, and the kernel average of
+    // the concave log over the 20 m support lies below it by
+    // ½|u''|⟨dz²⟩ = ½·(1.38/50²)·40 m² ≈ 0.011 m/s (0.1%); 0.5% allowed.
     let s = d.sample(DVec3::new(215.0, 0.0, 50.0)).unwrap();
     assert_eq!(s.source, Source::Inflow);
     assert!(
-        (s.wind.x as f64 - law(50.0)).abs() < 0.05 * law(50.0),
+        (s.wind.x as f64 - law(50.0)).abs() < 0.005 * law(50.0),
         "{:?}",
         s.wind
     );

@@ -333,7 +333,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         }
         let (visc, at) = if EDDY {
             let wall = if close[i] == 1 {
-                wall_stress(&p, terrain, anchor, two_d, xi, vi)
+                wall_stress(&p, terrain, anchor, two_d, xi, above[i], vi)
             } else {
                 Vec3::ZERO
             };
@@ -355,7 +355,8 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
 /// w(d) = (1 − d/2Δ)/Δ, whose sum over a column of lattice layers
 /// (d = Δ/2, 3Δ/2) times Δ is 1: the column takes ρ u*² per unit area.
 /// The log law's distance is at least Δ/4, so that a particle pressed onto
-/// the surface does not take an unbounded stress.
+/// the surface does not take an unbounded stress. `height` is the
+/// particle's height above ground ([`heights`]).
 #[inline]
 fn wall_stress(
     p: &Params,
@@ -363,11 +364,12 @@ fn wall_stress(
     anchor: glam::DVec2,
     two_d: bool,
     x: Vec3,
+    height: f32,
     v: Vec3,
 ) -> Vec3 {
     let (wx, wy) = (anchor.x + x.x as f64, anchor.y + x.y as f64);
     let n = ghost::surface_normal(terrain, wx, wy, two_d).as_vec3();
-    let d = (x.z - terrain.height(wx, wy) as f32) * n.z;
+    let d = height * n.z;
     let reach = 2.0 * p.dx;
     if d >= reach {
         return Vec3::ZERO;
@@ -571,6 +573,7 @@ mod tests {
                     glam::DVec2::ZERO,
                     true,
                     Vec3::new(0.0, 0.0, z),
+                    z,
                     Vec3::new(u, 0.0, 0.0),
                 );
                 assert_eq!((a.y, a.z), (0.0, 0.0));
