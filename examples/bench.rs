@@ -7,11 +7,12 @@
 //!     cargo run --release --example bench            # every scene
 //!     cargo run --release --example bench -- quick   # without the 1M box
 //!     cargo run --release --example bench -- quick pine   # scenes whose name has "pine"
+//!     cargo run --release --example bench -- flags   # each optional flag's cost per substep
 
 use std::time::Instant;
 use windsph::ffi::*;
 use windsph::glam::Vec3;
-use windsph::{Config, Domain, HeightField, Solver};
+use windsph::{Config, Domain, Flags, HeightField, Solver};
 
 const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
 
@@ -201,8 +202,84 @@ fn sample_costs() -> (f64, f64) {
     (median(per_sample), median(per_force))
 }
 
+/// The cost of each optional flag per substep on `pine` (2 threads): every
+/// flag off, each one alone on, and the default set, for each solver. The
+/// substep length is fixed (WCSPH 5 ms, DFSPH 50 ms, below every row's
+/// stable length, which the table checks), so the table compares the work
+/// of one substep and not how long a substep the flag allows. The rows run
+/// alternately (nine rounds of four substeps each); the table gives the
+/// median round. DFSPH's cost per substep also follows its solves'
+/// iterations, which each flag changes: the table gives the last substep's.
+#[allow(dead_code)] // as `main`
+fn flag_costs() {
+    let rows: [(&str, Flags); 7] = [
+        ("every flag off", Flags(0)),
+        ("gravity alone", Flags::GRAVITY),
+        ("near density alone", Flags::NEAR_DENSITY),
+        ("wind drive alone", Flags::WIND_DRIVE),
+        ("viscosity alone", Flags::VISCOSITY),
+        ("boundary layer alone", Flags::BOUNDARY_LAYER),
+        (
+            "default (near density, wind drive, viscosity)",
+            Flags::DEFAULT,
+        ),
+    ];
+    println!("| solver | flags | substep (ms) | against every flag off | DFSPH iterations (last substep) |");
+    println!("|---|---|---:|---:|---|");
+    for (solver, dt) in [(Solver::Wcsph, 0.005), (Solver::Dfsph, 0.05)] {
+        let pine_scene = scenes(true).into_iter().find(|s| s.name == "pine").unwrap();
+        let mut domains: Vec<Domain> = rows
+            .iter()
+            .map(|(_, flags)| {
+                let mut cfg = pine_scene.cfg.clone();
+                cfg.threads = 2;
+                cfg.solver = solver;
+                cfg.flags = *flags;
+                let mut d = Domain::new(cfg).unwrap();
+                (pine_scene.load)(&mut d);
+                d.set_global_wind(pine_scene.wind).unwrap();
+                for _ in 0..3 {
+                    d.substep(dt).unwrap();
+                }
+                d
+            })
+            .collect();
+        let mut times = vec![Vec::new(); rows.len()];
+        for _ in 0..9 {
+            for (d, t) in domains.iter_mut().zip(&mut times) {
+                let t0 = Instant::now();
+                for _ in 0..4 {
+                    let took = d.substep(dt).unwrap();
+                    assert_eq!(took, dt, "a row's stable substep is below the fixed one");
+                }
+                t.push(t0.elapsed().as_secs_f64() / 4.0);
+            }
+        }
+        let base = median(times[0].clone());
+        for (((name, _), t), d) in rows.iter().zip(times).zip(&domains) {
+            let m = median(t);
+            let (solver, iterations) = match solver {
+                Solver::Wcsph => ("WCSPH", "–".to_string()),
+                Solver::Dfsph => {
+                    let [div, pr] = d.solver_iterations();
+                    ("DFSPH", format!("{div} + {pr}"))
+                }
+            };
+            println!(
+                "| {solver} | {name} | {:.1} | {:+.0}% | {iterations} |",
+                m * 1e3,
+                100.0 * (m / base - 1.0)
+            );
+        }
+    }
+}
+
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
+    if std::env::args().any(|a| a == "flags") {
+        flag_costs();
+        return;
+    }
     let quick = std::env::args().any(|a| a == "quick");
     let only: Vec<String> = std::env::args().skip(1).filter(|a| a != "quick").collect();
     table(quick, &only);
