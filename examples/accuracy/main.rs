@@ -25,6 +25,7 @@
 //! log-log, one line per solver over the spacing sweep).
 
 mod plot;
+mod presets;
 
 use std::time::Instant;
 use windsph::glam::{DVec3, Vec3};
@@ -403,7 +404,15 @@ fn report(path: &str, machine: &str) {
                 .collect(),
         });
     }
-    md += "\n![profile error against cost](accuracy-vs-cost.png)\n";
+    md += "\n![profile error against cost](accuracy-vs-cost.png)\n\n";
+    md += "## Each flag per substep, and the presets\n\n";
+    md += "The cost column above is per simulated second, so it also moves with the substep \
+           each setting allows (viscosity off is no cheaper per second: its noisier flow \
+           shortens WCSPH's acceleration-bound substep). What each optional flag costs in one \
+           substep, on and off at a fixed substep length, is measured by \
+           `cargo run --release --example bench -- flags` on `pine` and tabled in \
+           [performance.md](performance.md) (\"Each optional flag, per substep\"). The \
+           presets chosen from this study are measured in 3D in [presets.md](presets.md).\n";
     let root = env!("CARGO_MANIFEST_DIR");
     std::fs::write(format!("{root}/docs/accuracy-vs-cost.md"), md).unwrap();
     let png = plot::loglog(
@@ -428,13 +437,22 @@ fn main() {
             let threads = get("threads").map_or(2, |t| t.parse().expect("threads"));
             run_all(threads, get("only").as_deref());
         }
+        Some("presets") => {
+            let threads = get("threads").map_or(2, |t| t.parse().expect("threads"));
+            presets::run_all(threads, get("only").as_deref());
+        }
+        Some("presets-report") => {
+            let path = args.get(1).expect("presets-report needs the results file");
+            let machine = get("machine").unwrap_or_else(|| "2 threads".to_string());
+            presets::report(path, &machine);
+        }
         Some("report") => {
             let path = args.get(1).expect("report needs the results file");
             let machine = get("machine").unwrap_or_else(|| "2 threads".to_string());
             report(path, &machine);
         }
         _ => {
-            eprintln!("usage: accuracy run [threads=N] [only=TEXT] > runs.tsv | accuracy report runs.tsv [machine=TEXT]");
+            eprintln!("usage: accuracy run|presets [threads=N] [only=TEXT] > runs.tsv | accuracy report|presets-report runs.tsv [machine=TEXT]");
             std::process::exit(2);
         }
     }
