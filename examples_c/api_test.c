@@ -50,7 +50,8 @@ static void presets(void) {
   wsph_config_default(&cfg);
   CHECK(wsph_config_preset(&cfg, WSPH_PRESET_FAST) == WSPH_OK);
   CHECK(cfg.struct_size == sizeof(WsphConfig) && cfg.particle_spacing_m == 30.0);
-  CHECK(wsph_config_preset(&cfg, WSPH_PRESET_ACCURATE) == WSPH_OK && cfg.particle_spacing_m == 10.0);
+  CHECK(wsph_config_preset(&cfg, WSPH_PRESET_ACCURATE) == WSPH_OK && cfg.particle_spacing_m == 10.0 &&
+        cfg.smoothing_ratio == 2.5);
   CHECK(wsph_config_preset(&cfg, WSPH_PRESET_BALANCED) == WSPH_OK);
   wsph_config_default(&before);
   CHECK(memcmp(&cfg, &before, sizeof cfg) == 0);

@@ -221,13 +221,14 @@ typedef struct WsphStats {
 // A bug: a caught panic.
 #define WSPH_ERR_INTERNAL 10
 
-// Coarser and cheaper: 30 m spacing.
+// Coarser and cheaper: 30 m spacing. Measured error and cost of each
+// preset: docs/presets.md.
 #define WSPH_PRESET_FAST 0
 
 // The defaults of `wsph_config_default`: 20 m spacing.
 #define WSPH_PRESET_BALANCED 1
 
-// Finer and dearer: 10 m spacing.
+// Finer and dearer: 10 m spacing, smoothing ratio 2.5.
 #define WSPH_PRESET_ACCURATE 2
 
 #ifdef __cplusplus

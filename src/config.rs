@@ -208,13 +208,33 @@ impl Default for Config {
     }
 }
 
-/// Named settings that trade accuracy for cost.
+/// Named settings that trade accuracy for cost, chosen from the measured
+/// trade: `docs/accuracy-vs-cost.md` (2D, every setting) and
+/// `docs/presets.md` (3D: a hemisphere of radius 100 m against its exact
+/// potential flow, and `pine` against the `Accurate` preset's flow). The
+/// spacing is the setting that pays; `Accurate` also widens the kernel.
+/// Every other field is the default.
 ///
-/// The spacings are a first choice, ahead of the accuracy-against-cost study
-/// that is to measure them: `Fast` 30 m (10 layers in the default 300 m
-/// column; fewer layers let thin columns develop density disturbances, see
-/// docs/physics.md), `Balanced` the defaults (20 m), `Accurate` 10 m. Every
-/// other field is the default.
+/// | preset | spacing, smoothing ratio | hemisphere: top speed-up short by, profile RMS | `pine`: off `Accurate` by | cost, hemisphere / `pine` (wall s per simulated s) |
+/// |---|---|---|---|---|
+/// | `Fast` | 30 m, 2 | 75%, 10.0% | 3.6% of the wind | 0.15 / 0.59 |
+/// | `Balanced` (the defaults) | 20 m, 2 | 50%, 6.9% | 1.6% | 0.68 / 2.98 |
+/// | `Accurate` | 10 m, 2.5 | 21.5%, 3.6% | (the reference) | 17.3 / 74 |
+///
+/// Costs on 2 threads of a 2-core x86-64 machine. The smoothing ratio 2.5
+/// gained 4–5 points of the top's speed-up and under one of the profile at
+/// 30 and 20 m, for 1.6–1.7 times the cost: `Fast` and `Balanced` are held
+/// to their cost and keep 2. `Accurate`, where accuracy comes first, takes
+/// it: at 10 m it gained 6 points (27.7 → 21.5%) and brought every height
+/// from 0.2a to 2a within 5%, for 1.5 times the cost, where halving the
+/// spacing again would cost some 16 times. Not taken: DFSPH at 20 m, on the
+/// hemisphere as far off as `Fast` (74%) at 3 times its cost, but on `pine`
+/// within 1.8% of `Accurate` at 0.80 s per s, a quarter of `Balanced`'s
+/// cost: the choice where `pine`-like terrain must run in real time.
+///
+/// Set `max_wind_mps` to the scene's strongest wind: a preset keeps the
+/// default 30, and against a 10 m/s scene that triples WCSPH's sound speed
+/// and its viscosity (the 2D crest error goes from 20 to 57%).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {
     Fast,
@@ -225,13 +245,14 @@ pub enum Preset {
 impl Config {
     /// The configuration of a preset; `Preset::Balanced` is [`Config::default`].
     pub fn preset(p: Preset) -> Config {
-        let spacing = match p {
-            Preset::Fast => 30.0,
-            Preset::Balanced => 20.0,
-            Preset::Accurate => 10.0,
+        let (spacing, smoothing) = match p {
+            Preset::Fast => (30.0, 2.0),
+            Preset::Balanced => (20.0, 2.0),
+            Preset::Accurate => (10.0, 2.5),
         };
         Config {
             particle_spacing_m: spacing,
+            smoothing_ratio: smoothing,
             ..Config::default()
         }
     }

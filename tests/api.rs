@@ -403,3 +403,29 @@ fn small_moves_keep_the_neighbour_grid_exact() {
         "no particle wrapped: the test did not cross an edge"
     );
 }
+
+/// The presets are the settings docs/presets.md measured: the spacing and,
+/// for `Accurate`, the smoothing ratio; every other field is the default,
+/// and each one is a configuration a domain accepts.
+#[test]
+fn presets_differ_from_the_defaults_only_where_the_study_chose() {
+    use windsph::Preset;
+    for (preset, spacing, smoothing) in [
+        (Preset::Fast, 30.0, 2.0),
+        (Preset::Balanced, 20.0, 2.0),
+        (Preset::Accurate, 10.0, 2.5),
+    ] {
+        let cfg = Config::preset(preset);
+        assert_eq!(
+            cfg,
+            Config {
+                particle_spacing_m: spacing,
+                smoothing_ratio: smoothing,
+                ..Config::default()
+            },
+            "{preset:?}"
+        );
+        cfg.validate().unwrap();
+    }
+    assert_eq!(Config::preset(Preset::Balanced), Config::default());
+}

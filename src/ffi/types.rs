@@ -76,11 +76,12 @@ pub const WSPH_SOLVER_DFSPH: u32 = 1;
 
 /// A named set of accuracy settings, for `wsph_config_preset`.
 pub type WsphPreset = u32;
-/// Coarser and cheaper: 30 m spacing.
+/// Coarser and cheaper: 30 m spacing. Measured error and cost of each
+/// preset: docs/presets.md.
 pub const WSPH_PRESET_FAST: WsphPreset = 0;
 /// The defaults of `wsph_config_default`: 20 m spacing.
 pub const WSPH_PRESET_BALANCED: WsphPreset = 1;
-/// Finer and dearer: 10 m spacing.
+/// Finer and dearer: 10 m spacing, smoothing ratio 2.5.
 pub const WSPH_PRESET_ACCURATE: WsphPreset = 2;
 
 /// `WsphSample.source`: interpolated from the SPH region.
