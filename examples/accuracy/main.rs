@@ -42,6 +42,38 @@ fn exact(z_over_a: f64) -> f64 {
     1.0 + 1.0 / ((1.0 + z_over_a) * (1.0 + z_over_a))
 }
 
+/// Standard error of the mean of `samples` from five block means (the
+/// samples of an unsteady flow are correlated; block means much less).
+fn block_standard_error(samples: &[f64]) -> f64 {
+    let blocks: Vec<f64> = samples
+        .chunks(samples.len().div_ceil(5))
+        .map(|b| b.iter().sum::<f64>() / b.len() as f64)
+        .collect();
+    let mean = blocks.iter().sum::<f64>() / blocks.len() as f64;
+    let var = blocks.iter().map(|b| (b - mean).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64;
+    (var / blocks.len() as f64).sqrt()
+}
+
+/// RMS of (u − exact)/exact over paired values.
+fn rms_relative(values: &[f64], exact: impl Iterator<Item = f64>) -> f64 {
+    let sum: f64 = values
+        .iter()
+        .zip(exact)
+        .map(|(u, e)| ((u - e) / e).powi(2))
+        .sum();
+    (sum / values.len() as f64).sqrt()
+}
+
+/// The cells of a results file's rows after its header line.
+fn tsv_rows(path: &str) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split('\t').map(str::to_string).collect())
+        .collect()
+}
+
 /// One setting of the sweep.
 #[derive(Clone)]
 struct Run {
@@ -196,23 +228,11 @@ fn simulate(r: &Run, threads: u32) -> Result<Outcome, String> {
     let profile: Vec<f64> = sums.iter().map(|s| s / samples as f64).collect();
     let crest = profile[0] - 1.0;
     let crest_exact = exact(PROFILE[0]) - 1.0;
-    let rms = (profile
-        .iter()
-        .zip(&PROFILE)
-        .map(|(u, &z)| ((u - exact(z)) / exact(z)).powi(2))
-        .sum::<f64>()
-        / PROFILE.len() as f64)
-        .sqrt();
-    let blocks: Vec<f64> = crest_samples
-        .chunks(crest_samples.len().div_ceil(5))
-        .map(|b| b.iter().sum::<f64>() / b.len() as f64)
-        .collect();
-    let mean = blocks.iter().sum::<f64>() / blocks.len() as f64;
-    let var = blocks.iter().map(|b| (b - mean).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64;
+    let rms = rms_relative(&profile, PROFILE.iter().map(|&z| exact(z)));
     let st = d.stats();
     Ok(Outcome {
         crest_error: (crest - crest_exact).abs() / crest_exact,
-        crest_se: (var / blocks.len() as f64).sqrt() / crest_exact,
+        crest_se: block_standard_error(&crest_samples) / crest_exact,
         rms_error: rms,
         wall_per_sim_s: wall / t,
         particles: st.sph_particles + st.inflow_particles + st.lid_particles,
@@ -289,24 +309,19 @@ struct Row {
 }
 
 fn read_rows(path: &str) -> Vec<Row> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split('\t').collect();
-            Row {
-                sweep: c[0].to_string(),
-                label: c[1].to_string(),
-                solver: c[2].to_string(),
-                per_a: c[3].parse().unwrap(),
-                crest: c[7].parse().ok(),
-                crest_se: c[8].parse().ok(),
-                rms: c[9].parse().ok(),
-                cost: c[10].parse().ok(),
-                particles: c[11].parse().unwrap_or(0),
-                profile: c.get(12).unwrap_or(&"").to_string(),
-            }
+    tsv_rows(path)
+        .into_iter()
+        .map(|c| Row {
+            sweep: c[0].to_string(),
+            label: c[1].to_string(),
+            solver: c[2].to_string(),
+            per_a: c[3].parse().unwrap(),
+            crest: c[7].parse().ok(),
+            crest_se: c[8].parse().ok(),
+            rms: c[9].parse().ok(),
+            cost: c[10].parse().ok(),
+            particles: c[11].parse().unwrap_or(0),
+            profile: c.get(12).cloned().unwrap_or_default(),
         })
         .collect()
 }

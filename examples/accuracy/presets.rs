@@ -181,18 +181,12 @@ fn simulate(r: &Run, threads: u32) -> Result<Outcome, String> {
         .iter()
         .map(|s| s.iter().sum::<f64>() / s.len() as f64)
         .collect();
-    // Standard error of the first probe's mean from five block means.
+    // The standard error of the top's (the crest's) mean.
     let first = &series[if r.scene == Scene::Pine { 1 } else { 0 }];
-    let blocks: Vec<f64> = first
-        .chunks(first.len().div_ceil(5))
-        .map(|b| b.iter().sum::<f64>() / b.len() as f64)
-        .collect();
-    let mean = blocks.iter().sum::<f64>() / blocks.len() as f64;
-    let var = blocks.iter().map(|b| (b - mean).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64;
     let st = d.stats();
     Ok(Outcome {
         probes,
-        crest_se: (var / blocks.len() as f64).sqrt(),
+        crest_se: crate::block_standard_error(first),
         wall_per_sim_s: wall / t,
         particles: st.sph_particles + st.inflow_particles + st.lid_particles,
     })
@@ -263,26 +257,21 @@ struct Row {
 }
 
 fn read_rows(path: &str) -> Vec<Row> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let c: Vec<&str> = l.split('\t').collect();
-            Row {
-                scene: c[0].to_string(),
-                label: c[1].to_string(),
-                spacing: c[2].to_string(),
-                smoothing: c[3].to_string(),
-                solver: c[4].to_string(),
-                cost: c[5].parse().ok(),
-                particles: c[6].parse().unwrap_or(0),
-                se: c[7].parse().ok(),
-                probes: c
-                    .get(8)
-                    .map(|p| p.split(',').filter_map(|v| v.parse().ok()).collect())
-                    .unwrap_or_default(),
-            }
+    crate::tsv_rows(path)
+        .into_iter()
+        .map(|c| Row {
+            scene: c[0].to_string(),
+            label: c[1].to_string(),
+            spacing: c[2].to_string(),
+            smoothing: c[3].to_string(),
+            solver: c[4].to_string(),
+            cost: c[5].parse().ok(),
+            particles: c[6].parse().unwrap_or(0),
+            se: c[7].parse().ok(),
+            probes: c
+                .get(8)
+                .map(|p| p.split(',').filter_map(|v| v.parse().ok()).collect())
+                .unwrap_or_default(),
         })
         .collect()
 }
@@ -290,7 +279,18 @@ fn read_rows(path: &str) -> Vec<Row> {
 /// Writes `docs/presets.md` from the results file.
 pub fn report(path: &str, machine: &str) {
     let rows = read_rows(path);
-    let cost = |r: &Row| r.cost.map_or("failed".to_string(), |c| format!("{c:.3}"));
+    // The cells both tables start with: what the run set, and its cost.
+    let settings = |r: &Row| {
+        format!(
+            "{} | {} m | {} | {} | {} | {}",
+            r.label,
+            r.spacing,
+            r.smoothing,
+            r.solver,
+            r.particles,
+            r.cost.map_or("failed".to_string(), |c| format!("{c:.3}"))
+        )
+    };
     let mut md = String::new();
     md += "# The presets, measured\n\n";
     md += "`wsph_config_preset` / `Config::preset` on two 3D scenes. Each run takes the \
@@ -316,14 +316,7 @@ pub fn report(path: &str, machine: &str) {
             let top_exact = exact(PROFILE[0]) - 1.0;
             let top = ((r.probes[0] - 1.0) - top_exact).abs() / top_exact;
             let se = r.se.unwrap_or(0.0) / top_exact;
-            let rms = (r
-                .probes
-                .iter()
-                .zip(&PROFILE)
-                .map(|(u, &z)| ((u - exact(z)) / exact(z)).powi(2))
-                .sum::<f64>()
-                / PROFILE.len() as f64)
-                .sqrt();
+            let rms = crate::rms_relative(&r.probes, PROFILE.iter().map(|&z| exact(z)));
             (
                 format!("{:.1} ± {:.1}%", 100.0 * top, 100.0 * se),
                 format!("{:.1}%", 100.0 * rms),
@@ -335,15 +328,7 @@ pub fn report(path: &str, machine: &str) {
         } else {
             ("failed".into(), "failed".into(), "–".into())
         };
-        md += &format!(
-            "| {} | {} m | {} | {} | {} | {} | {top} | {prof} | {at} |\n",
-            r.label,
-            r.spacing,
-            r.smoothing,
-            r.solver,
-            r.particles,
-            cost(r)
-        );
+        md += &format!("| {} | {top} | {prof} | {at} |\n", settings(r));
     }
     md += &format!(
         "\nExact: u/U = {:.3}, {:.3}, {:.3}, {:.3} at z/a = 0.1, 0.5, 1, 2 (1.5 at the surface).\n\n",
@@ -409,15 +394,7 @@ pub fn report(path: &str, machine: &str) {
         } else {
             ("failed | – | –".to_string(), "–".to_string())
         };
-        md += &format!(
-            "| {} | {} m | {} | {} | {} | {} | {vals} | {diff} |\n",
-            r.label,
-            r.spacing,
-            r.smoothing,
-            r.solver,
-            r.particles,
-            cost(r)
-        );
+        md += &format!("| {} | {vals} | {diff} |\n", settings(r));
     }
     md += "\nHow these rows chose the presets, and what they leave to the user, is in \
            the README (\"Presets\") and in `Config::preset`'s documentation.\n";
