@@ -232,6 +232,10 @@ impl Default for Config {
 /// within 1.8% of `Accurate` at 0.80 s per s, a quarter of `Balanced`'s
 /// cost: the choice where `pine`-like terrain must run in real time.
 ///
+/// `Fast` goes no coarser: 30 m leaves 10 layers in the default 300 m
+/// column, and fewer let thin columns develop density disturbances (see
+/// docs/physics.md).
+///
 /// Set `max_wind_mps` to the scene's strongest wind: a preset keeps the
 /// default 30, and against a 10 m/s scene that triples WCSPH's sound speed
 /// and its viscosity (the 2D crest error goes from 20 to 57%).
