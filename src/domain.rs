@@ -74,6 +74,10 @@ pub(crate) struct Sim {
     /// DFSPH: corrections the divergence and the pressure solve took in the
     /// last substep.
     pub iterations: [u32; 2],
+    /// WCSPH with gravity only (empty otherwise): per fluid layer of the
+    /// initial lattice, the hydrostatic density over the mean density sum of
+    /// the layer's SPH particles there (see [`crate::sph::solver::hydrostatic`]).
+    pub lattice_calibration: Vec<f32>,
 }
 
 impl Sim {
@@ -146,10 +150,39 @@ impl Sim {
         f.density = rho;
         // The warm start's pressures belong to the particles just replaced.
         f.pressure_rate.clear();
-        f.resize_work(self.params.solver, self.params.boundary_layer());
+        f.resize_work(&self.params);
         self.next_dt = self.params.courant_dt(self.wind.length() as f64);
         self.relay_ghosts();
         self.fluid.sort(self.params.kernels.h, self.region.dim);
+        self.calibrate_lattice();
+    }
+
+    /// [`Sim::lattice_calibration`], from the freshly laid lattice: over
+    /// flat ground every column sums alike, so the table holds exactly
+    /// there; over terrain it is the region's mean.
+    fn calibrate_lattice(&mut self) {
+        self.lattice_calibration.clear();
+        if !self.params.compressed_column() {
+            return;
+        }
+        crate::sph::solver::density::<false>(self);
+        let dx = self.region.dx;
+        let mut sums = vec![(0.0f64, 0usize); self.region.layers];
+        let f = &self.fluid;
+        for i in 0..f.len() {
+            if f.set[i] == Set::Sph {
+                let k = ((f.agl[i] / dx) as usize).min(sums.len() - 1);
+                sums[k].0 += (self.frozen_density(f.agl[i]) / f.density[i]) as f64;
+                sums[k].1 += 1;
+            }
+        }
+        self.lattice_calibration = sums
+            .iter()
+            .map(|&(s, n)| if n == 0 { 1.0 } else { (s / n as f64) as f32 })
+            .collect();
+        for i in 0..self.fluid.len() {
+            self.fluid.density[i] = self.frozen_density(self.fluid.agl[i]);
+        }
     }
 
     pub fn relay_ghosts(&mut self) {
@@ -489,6 +522,7 @@ impl Domain {
             wind_travel: DVec2::ZERO,
             next_dt: 0.0,
             iterations: [0; 2],
+            lattice_calibration: Vec::new(),
         };
         self.pool.install(|| sim.fill());
         self.sim = Some(sim);

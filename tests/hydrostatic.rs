@@ -2,24 +2,24 @@
 //! the Tait equation of state: (ρ/ρ0)⁶ = 1 + K(H − z), K = 6ρ0g/(7B), whose
 //! top H (pressure 0) holds the column's mass. The fill lays the fluid, the
 //! ring and the lid at that profile's heights and the ghosts stand for air at
-//! their own density, so the column starts in equilibrium.
+//! their own density; the solver takes the hydrostatic pressure off and adds
+//! its force exactly, and calibrates the compressed lattice's density sums
+//! (`solver::hydrostatic`), so the column starts at rest.
 //!
-//! Tolerances, from the discretisation: a lattice compressed along z does
-//! not sum exactly to the continuum's ρ0·(compression) with a support of two
-//! spacings (3D: 0.08% heavy at the foot of 200 m, 2D: 0.02%), and the ghost
-//! layers are calibrated to the lattice within 0.04% (2D) / 0.014% (3D)
-//! (docs/physics.md). So at the first substep every layer's mean density
-//! must be within 0.1% of the solution. That offset from the discrete
-//! equilibrium starts an acoustic oscillation, which overshoots to at most
-//! twice it: within 0.2% over the first 100 substeps (0.8 s at c = 300 m/s,
-//! more than one crossing of the column by sound). A density error δ is a
-//! pressure error of at most c²(1 + 6gL/c²)ρ0δ (dp/dρ at the foot), so
-//! pressure is held to the same bounds times c²/(gL) + 6 of the bottom
-//! pressure ρ0gL (L the column's mass height): 5.2% and 10.4% at
-//! c = 300 m/s and L = 200 m. Without the compressed fill (all
-//! at rest spacing, the ring at the linear hydrostatic density) the bottom
-//! layers started 0.5–0.6% light. Later a disturbance that starts where the
-//! fluid meets the ring at the ground grows (docs/physics.md, known limits).
+//! The target (the accuracy issue, 1c): every layer's mean density and mean
+//! pressure within 1% of the solution. Pressure is measured against the
+//! bottom pressure ρ0gL (L the column's mass height): relative to the local
+//! pressure the error is undefined at the top, where the pressure is 0.
+//! Through the equation of state, 1% of the bottom pressure is a density
+//! error of 0.01·gL/(c²(1 + 6gL/c²)) (dp/dρ at the foot): 0.021% at
+//! c = 300 m/s and L = 200 m, which is the density bound here, tighter than
+//! the issue's 1%.
+//!
+//! Before the hydrostatic part was taken off, the symmetric pressure
+//! gradient of the lattice fell a few per cent short of ρg, the column
+//! sagged at once and a jet started along the ground at the ring (0.3 m/s
+//! within 10 substeps); over 1000–4000 substeps the layers' pressure ended
+//! 16–44% of the bottom pressure off (docs/physics.md).
 
 mod common;
 
@@ -65,60 +65,96 @@ fn profile_errors(d: &Domain, n: usize) -> (f64, f64) {
     (worst_rho, worst_p)
 }
 
-fn check(dim: Dim, n: usize) {
-    let mut d = column(dim, n);
+/// (the bottom pressure's share that one per cent of it is in density, at
+/// the column's foot): 0.01·gL/(c²(1 + 6gL/c²)), see the module doc.
+fn density_bound(d: &Domain, n: usize) -> f64 {
     let p = d.params().unwrap();
-    let mass_top = n as f64 * d.config().particle_spacing_m;
-    // dp/dρ = c²(ρ/ρ0)⁶, largest at the foot, where (ρ/ρ0)⁶ = 1 + 6gL/c².
-    let (c2, gl) = ((p.c as f64).powi(2), p.gravity as f64 * mass_top);
-    let to_pressure = c2 * (1.0 + 6.0 * gl / c2) / gl;
-    let (start_bound, bound) = (1.0e-3, 2.0e-3);
-    d.substep(1.0).unwrap();
-    let start = profile_errors(&d, n);
-    let mut worst = start;
-    for _ in 1..100 {
+    let gl = p.gravity as f64 * n as f64 * d.config().particle_spacing_m;
+    let c2 = (p.c as f64).powi(2);
+    0.01 * gl / (c2 * (1.0 + 6.0 * gl / c2))
+}
+
+fn max_speed(d: &Domain) -> f32 {
+    let parts = d.particles().unwrap();
+    (0..parts.pos.len())
+        .filter(|&i| parts.set[i] == Set::Sph)
+        .map(|i| parts.vel[i].length())
+        .fold(0.0, f32::max)
+}
+
+/// The undisturbed column stays at rest: over `substeps`, no particle
+/// reaches 1 cm/s and every layer stays within the bounds.
+fn stays(dim: Dim, n: usize, substeps: usize) {
+    let mut d = column(dim, n);
+    let rho_bound = density_bound(&d, n);
+    let (mut worst, mut fastest) = ((0.0f64, 0.0f64), 0.0f32);
+    for _ in 0..substeps {
         d.substep(1.0).unwrap();
         let (r, pr) = profile_errors(&d, n);
         worst = (worst.0.max(r), worst.1.max(pr));
+        fastest = fastest.max(max_speed(&d));
     }
     println!(
-        "{dim:?} {n}^d with gravity: worst layer density at the first substep {:.3}% (bound {:.2}%), \
-         over 100 substeps {:.3}% (bound {:.2}%); pressure, of the bottom pressure, {:.2}% (bound {:.1}%) and {:.2}% (bound {:.1}%)",
-        100.0 * start.0,
-        100.0 * start_bound,
+        "{dim:?} {n}^d with gravity, {substeps} substeps from the lattice: fastest particle {:.2} mm/s (bound 10), \
+         worst layer density {:.5}% (bound {:.3}%), pressure {:.4}% of the bottom pressure (bound 1%)",
+        1000.0 * fastest,
         100.0 * worst.0,
-        100.0 * bound,
-        100.0 * start.1,
-        100.0 * start_bound * to_pressure,
-        100.0 * worst.1,
-        100.0 * bound * to_pressure
-    );
-    assert!(
-        start.0 < start_bound,
-        "{dim:?}: density {:.4}% at the start",
-        100.0 * start.0
-    );
-    assert!(
-        start.1 < start_bound * to_pressure,
-        "{dim:?}: pressure {:.3}% at the start",
-        100.0 * start.1
-    );
-    assert!(worst.0 < bound, "{dim:?}: density {:.4}%", 100.0 * worst.0);
-    assert!(
-        worst.1 < bound * to_pressure,
-        "{dim:?}: pressure {:.3}%",
+        100.0 * rho_bound,
         100.0 * worst.1
     );
+    assert!(fastest < 0.01, "{dim:?}: a particle reached {fastest} m/s");
+    assert!(
+        worst.0 < rho_bound,
+        "{dim:?}: density {:.4}%",
+        100.0 * worst.0
+    );
+    assert!(worst.1 < 0.01, "{dim:?}: pressure {:.3}%", 100.0 * worst.1);
+}
+
+/// A column disturbed by up to 0.2 spacings per axis settles to the
+/// solution: after `seconds`, every layer within the bounds.
+fn settles(dim: Dim, n: usize, seconds: f64) {
+    let mut d = column(dim, n);
+    let rho_bound = density_bound(&d, n);
+    d.perturb(0.2 * d.config().particle_spacing_m, 7).unwrap();
+    let start = profile_errors(&d, n);
+    let mut t = 0.0;
+    while t < seconds {
+        t += d.substep(1.0).unwrap();
+    }
+    let (r, pr) = profile_errors(&d, n);
+    println!(
+        "{dim:?} {n}^d with gravity, disturbed by 0.2 spacings (layers {:.3}% / {:.2}% off at the start): after {t:.1} s \
+         worst layer density {:.5}% (bound {:.3}%), pressure {:.3}% of the bottom pressure (bound 1%), fastest particle {:.1} mm/s",
+        100.0 * start.0,
+        100.0 * start.1,
+        100.0 * r,
+        100.0 * rho_bound,
+        100.0 * pr,
+        1000.0 * max_speed(&d)
+    );
+    assert!(r < rho_bound, "{dim:?}: density {:.4}%", 100.0 * r);
+    assert!(pr < 0.01, "{dim:?}: pressure {:.3}%", 100.0 * pr);
 }
 
 #[test]
-fn a_column_with_gravity_starts_in_hydrostatic_equilibrium_2d() {
-    check(Dim::Two, 20);
+fn a_column_with_gravity_stays_in_hydrostatic_equilibrium_2d() {
+    stays(Dim::Two, 20, 2000);
 }
 
 #[test]
-fn a_column_with_gravity_starts_in_hydrostatic_equilibrium_3d() {
-    check(Dim::Three, 10);
+fn a_column_with_gravity_stays_in_hydrostatic_equilibrium_3d() {
+    stays(Dim::Three, 10, 1000);
+}
+
+#[test]
+fn a_disturbed_column_with_gravity_settles_to_the_hydrostatic_solution_2d() {
+    settles(Dim::Two, 20, 30.0);
+}
+
+#[test]
+fn a_disturbed_column_with_gravity_settles_to_the_hydrostatic_solution_3d() {
+    settles(Dim::Three, 10, 20.0);
 }
 
 /// The compressed heights: the inverse pair, zero at the ground, and the

@@ -49,6 +49,10 @@ pub struct Ghosts {
     /// Foot point on the surface.
     pub foot: Vec<Vec3>,
     pub mass: Vec<f32>,
+    /// WCSPH with gravity only (empty otherwise): the hydrostatic pressure
+    /// at the ghost's height below the terrain, the part its `pressure`
+    /// leaves out, as the fluid's does ([`crate::sph::solver::hydrostatic`]).
+    pub background: Vec<f32>,
     pub density: Vec<f32>,
     pub pressure: Vec<f32>,
     pub vel: Vec<Vec3>,
@@ -96,6 +100,7 @@ impl Ghosts {
             + self.vel.capacity()
             + self.scratch_v.capacity())
             + 4 * (self.mass.capacity()
+                + self.background.capacity()
                 + self.density.capacity()
                 + self.pressure.capacity()
                 + self.perm.capacity()
@@ -142,6 +147,9 @@ impl Ghosts {
         self.normal.clear();
         self.foot.clear();
         self.mass.clear();
+        self.background.clear();
+        let compressed = params.compressed_column();
+        let top = region.column_top();
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let cx = lo.x + (i as f64 + 0.5) * dx;
@@ -195,6 +203,11 @@ impl Ghosts {
                             self.foot.push(local(f));
                             self.normal.push(n.as_vec3());
                             self.mass.push(params.mass * (weight * kappa) as f32);
+                            if compressed {
+                                let below = (g.z - terrain.height(g.x, g.y)) as f32;
+                                let zeta = params.mass_height(below, top);
+                                self.background.push(params.hydrostatic(zeta, top));
+                            }
                         }
                     }
                 }
@@ -217,14 +230,12 @@ impl Ghosts {
         crate::sph::grid::permute(&mut self.foot, perm, &mut self.scratch_v);
         crate::sph::grid::permute(&mut self.normal, perm, &mut self.scratch_v);
         crate::sph::grid::permute(&mut self.mass, perm, &mut self.scratch_f);
-        if params.compressed_column() {
+        if compressed {
+            crate::sph::grid::permute(&mut self.background, perm, &mut self.scratch_f);
             // Until the first interpolation: the hydrostatic profile
-            // continued below the ground, as the mirrored interpolation
-            // with its hydrostatic difference gives it.
-            let top = region.column_top();
-            for (rho, (g, f)) in self.density.iter_mut().zip(self.pos.iter().zip(&self.foot)) {
-                let zeta = params.mass_height(g.z - f.z, top);
-                *rho = params.density(params.hydrostatic(zeta, top));
+            // continued below the ground, as the interpolation gives it at rest.
+            for (rho, &b) in self.density.iter_mut().zip(&self.background) {
+                *rho = params.density(b);
             }
         }
     }
@@ -238,8 +249,10 @@ impl Ghosts {
     pub fn interpolate(&mut self, fluid: &Fluid, params: &Params, wall: Wall) {
         let k = params.kernels;
         let m = params.mass;
-        let (pos, vel, rho) = (&fluid.pos, &fluid.vel, &fluid.density);
+        let (pos, vel, rho, pr) = (&fluid.pos, &fluid.vel, &fluid.density, &fluid.pressure);
         let grid = &fluid.grid;
+        let background = &self.background;
+        let compressed = params.compressed_column();
         let mirror = &self.mirror;
         let gpos = &self.pos;
         let normal = &self.normal;
@@ -253,25 +266,33 @@ impl Ghosts {
                     return;
                 }
                 let xm = mirror[g];
-                let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
+                let (mut sw, mut sr, mut sv, mut sp) = (0.0f32, 0.0f32, Vec3::ZERO, 0.0f32);
                 grid.for_each_neighbour(pos, xm, k.h2, |j, _, r2| {
                     let w = k.poly6(r2);
                     let vol = m / rho[j];
                     sw += vol * w;
                     sr += m * w;
                     sv += vel[j] * (vol * w);
+                    if compressed {
+                        sp += pr[j] * (vol * w);
+                    }
                 });
-                let (rho_m, v_m) = if sw > 0.1 {
-                    (sr / sw, sv / sw)
+                let (rho_m, v_m, p_m) = if sw > 0.1 {
+                    (sr / sw, sv / sw, sp / sw)
                 } else {
-                    (p.rho0, Vec3::ZERO)
+                    (p.rho0, Vec3::ZERO, 0.0)
                 };
-                let mut pressure = p.pressure(rho_m);
-                let mut density = rho_m;
-                if p.gravity != 0.0 {
-                    pressure += rho_m * p.gravity * (xm.z - gpos[g].z);
-                    density = p.density(pressure);
-                }
+                let (pressure, density) = if compressed {
+                    // The fluid's pressures leave out the hydrostatic part
+                    // (`solver::hydrostatic`): the ghost mirrors the rest and
+                    // has the hydrostatic density at its own height.
+                    (p_m, p.density(p_m + background[g]))
+                } else if p.gravity != 0.0 {
+                    let pressure = p.pressure(rho_m) + rho_m * p.gravity * (xm.z - gpos[g].z);
+                    (pressure, p.density(pressure))
+                } else {
+                    (p.pressure(rho_m), rho_m)
+                };
                 let n = normal[g];
                 *rho_g = density;
                 *p_g = pressure;

@@ -235,6 +235,17 @@ impl Params {
         (6.0 / (7.0 * k) * (a - r6.powf(7.0 / 6.0))) as f32
     }
 
+    /// The hydrostatic column below a top `top`, for lookups by height
+    /// (None unless [`Params::compressed_column`]).
+    pub fn column(&self, top: f32) -> Option<Column> {
+        if !self.compressed_column() {
+            return None;
+        }
+        let (k, a) = self.column_constants(top);
+        let crest = (a.powf(6.0 / 7.0) - 1.0) / k;
+        Some(Column { k, a, crest })
+    }
+
     /// Whether gravity compresses the column: with gravity and an equation of
     /// state (WCSPH). DFSPH keeps the rest density at every depth.
     #[inline]
@@ -246,6 +257,26 @@ impl Params {
     fn column_constants(&self, top: f32) -> (f64, f64) {
         let k = 6.0 * self.rho0 as f64 * self.gravity as f64 / (7.0 * self.b as f64);
         (k, 1.0 + 7.0 * k * top as f64 / 6.0)
+    }
+}
+
+/// The hydrostatic column of [`Params::height`], with its constants
+/// computed once: each lookup by height costs one `powf`.
+#[derive(Clone, Copy, Debug)]
+pub struct Column {
+    k: f64,
+    a: f64,
+    /// Height of the column's top (pressure 0) above ground.
+    crest: f64,
+}
+
+impl Column {
+    /// (density over rest density, mass height) at `height` above ground.
+    #[inline]
+    pub fn at(&self, height: f32) -> (f32, f32) {
+        let r6 = (1.0 + self.k * (self.crest - height as f64)).max(1e-9);
+        let r = r6.powf(1.0 / 6.0);
+        (r as f32, (6.0 / (7.0 * self.k) * (self.a - r6 * r)) as f32)
     }
 }
 
@@ -293,6 +324,12 @@ pub struct Fluid {
     /// Boundary layer only (empty otherwise): every fluid particle's height
     /// above the ground at the start of the substep, m.
     pub above: Vec<f32>,
+    /// WCSPH with gravity only (empty otherwise): for every SPH particle,
+    /// ρh(z − G)·(−∇G, 1), with ρh the hydrostatic density at its height
+    /// z − G above the terrain G: its z is the hydrostatic density, and
+    /// times g/ρ the acceleration the hydrostatic pressure gives exactly
+    /// ([`crate::sph::solver::hydrostatic`]).
+    pub hydro: Vec<Vec3>,
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
@@ -340,6 +377,7 @@ impl Fluid {
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
             + self.above.capacity() * 4
+            + self.hydro.capacity() * 12
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
             + self.pressure_rate.capacity() * 4
@@ -354,10 +392,14 @@ impl Fluid {
     }
 
     /// Sizes the per-substep arrays (those of DFSPH only for DFSPH, of the
-    /// boundary layer only with it).
-    pub fn resize_work(&mut self, solver: Solver, boundary_layer: bool) {
+    /// boundary layer only with it, of the compressed column only with it).
+    pub fn resize_work(&mut self, params: &Params) {
         let n = self.len();
-        self.above.resize(if boundary_layer { n } else { 0 }, 0.0);
+        let solver = params.solver;
+        self.above
+            .resize(if params.boundary_layer() { n } else { 0 }, 0.0);
+        self.hydro
+            .resize(if params.compressed_column() { n } else { 0 }, Vec3::ZERO);
         self.pressure.resize(n, 0.0);
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);

@@ -30,8 +30,11 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     //    and the near pressure of the anti-clustering term; with the
     //    boundary layer, every particle's height above ground.
     density::<false>(sim);
+    hydrostatic(sim);
     heights(sim);
     // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
+    //    With gravity, less the hydrostatic pressure at each height, whose
+    //    force the body forces take exactly.
     pressure(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
@@ -61,7 +64,7 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
 /// also the factor α_i = 1 / (|Σ_j V_j ∇W_ij|² + Σ_{j SPH} |V_j ∇W_ij|²)
 /// (Bender and Koschier 2017, eq. 9, with normalised density), where frozen
 /// particles and ghosts, which pressure does not move, enter the first sum only.
-pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
+pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
     let p = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
@@ -160,6 +163,61 @@ pub(super) fn density<const FACTOR: bool>(sim: &mut Sim) {
     }
 }
 
+/// With gravity (WCSPH), the hydrostatic column at every SPH particle's
+/// height z − G above the terrain G: `hydro` ([`crate::sph::Fluid::hydro`]),
+/// and the density sum times the initial lattice's calibration at the
+/// particle's mass height ([`Sim::lattice_calibration`]); nothing otherwise.
+///
+/// Why: a pressure that rises by c²ρ0 per unit relative density turns the
+/// kernel sums' small errors into large forces. The symmetric pressure
+/// gradient of a hydrostatic column on the lattice falls short of ρg by a
+/// few per cent (poly6 at h = 2Δ), so the column sagged at once, fastest
+/// in the bottom layer; and the compressed lattice sums 0.02% (2D) to
+/// 0.08% (3D) above the hydrostatic density at the foot, which at
+/// c = 300 m/s over 200 m is 1–4% of the bottom pressure against the frozen
+/// ring's exact one: a jet along the ground at the ring. With the
+/// hydrostatic part taken off the pressure and its force added exactly,
+/// and the sums calibrated, the column starts, and stays, at rest.
+pub(super) fn hydrostatic(sim: &mut Sim) {
+    let Some(column) = sim.params.column(sim.region.column_top()) else {
+        return;
+    };
+    let (terrain, anchor, rho0) = (&sim.terrain, sim.anchor, sim.params.rho0);
+    let (calibration, dx) = (&sim.lattice_calibration, sim.region.dx);
+    let two_d = sim.two_d();
+    let f = &mut sim.fluid;
+    let (pos, set) = (&f.pos, &f.set);
+    (&mut f.hydro, &mut f.density)
+        .into_par_iter()
+        .enumerate()
+        .for_each(|(i, (hydro, rho))| {
+            if set[i] != Set::Sph {
+                return;
+            }
+            let x = pos[i];
+            let (wx, wy) = (anchor.x + x.x as f64, anchor.y + x.y as f64);
+            let ground = terrain.height(wx, wy) as f32;
+            let (r, zeta) = column.at(x.z - ground);
+            let slope = ghost::terrain_gradient(terrain, anchor, Vec2::new(x.x, x.y), two_d);
+            *hydro = Vec3::new(-slope.x, -slope.y, 1.0) * (rho0 * r);
+            *rho *= calibration_at(calibration, zeta / dx - 0.5);
+        });
+}
+
+/// The calibration table at fractional layer `u` (layer k's centre at
+/// u = k), linear between layers and the end layers' value beyond them.
+#[inline]
+fn calibration_at(table: &[f32], u: f32) -> f32 {
+    let last = table.len().saturating_sub(1);
+    if last == 0 {
+        return table.first().copied().unwrap_or(1.0);
+    }
+    let u = u.clamp(0.0, last as f32);
+    let k = (u as usize).min(last - 1);
+    let t = u - k as f32;
+    table[k] * (1.0 - t) + table[k + 1] * t
+}
+
 /// With the boundary layer, every fluid particle's height above the ground
 /// (frozen ones: their stored height); nothing without it.
 pub(super) fn heights(sim: &mut Sim) {
@@ -180,19 +238,25 @@ pub(super) fn heights(sim: &mut Sim) {
     });
 }
 
+/// Pressure of every fluid particle: the equation of state's for the SPH
+/// set, the hydrostatic one for the frozen sets; with the compressed column
+/// ([`hydrostatic`]) less the hydrostatic pressure at the particle's height,
+/// which leaves 0 for the frozen sets.
 pub(super) fn pressure(sim: &mut Sim) {
     let p = sim.params;
     let top = sim.region.column_top();
+    let compressed = p.compressed_column();
     let f = &mut sim.fluid;
-    let (set, agl) = (&f.set, &f.agl);
+    let (set, agl, hydro) = (&f.set, &f.agl, &f.hydro);
     (&mut f.pressure, &f.density)
         .into_par_iter()
         .enumerate()
         .for_each(|(i, (pr, rho))| {
-            *pr = if set[i] == Set::Sph {
-                p.pressure(*rho)
-            } else {
-                p.hydrostatic(agl[i], top)
+            *pr = match (set[i] == Set::Sph, compressed) {
+                (true, false) => p.pressure(*rho),
+                (true, true) => p.pressure(*rho) - p.pressure(hydro[i].z),
+                (false, false) => p.hydrostatic(agl[i], top),
+                (false, true) => 0.0,
             };
         });
 }
@@ -263,7 +327,8 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         &f.near,
         &f.grid,
     );
-    let (nbrs, above) = (&f.neighbours, &f.above);
+    let (nbrs, above, hydro) = (&f.neighbours, &f.above, &f.hydro);
+    let compressed = p.compressed_column();
     let close = &f.near_ground;
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, acc)| {
@@ -342,7 +407,10 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         } else {
             (av * (p.nu * p.rho0 / ri), phase)
         };
-        let a = -ap + visc + body;
+        let mut a = -ap + visc + body;
+        if compressed {
+            a += hydro[i] * (p.gravity / ri);
+        }
         *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, at);
     });
 }
