@@ -75,9 +75,10 @@ pub(crate) struct Sim {
     /// last substep.
     pub iterations: [u32; 2],
     /// WCSPH with gravity only (empty otherwise): per fluid layer of the
-    /// initial lattice, the hydrostatic density over the mean density sum of
-    /// the layer's SPH particles there (see [`crate::sph::solver::hydrostatic`]).
-    pub lattice_calibration: Vec<f32>,
+    /// initial lattice, its height above ground and the hydrostatic density
+    /// over the mean density sum of the layer's SPH particles there (see
+    /// [`crate::sph::solver::hydrostatic`]).
+    pub lattice_calibration: Vec<(f32, f32)>,
 }
 
 impl Sim {
@@ -176,9 +177,14 @@ impl Sim {
                 sums[k].1 += 1;
             }
         }
+        let (params, top) = (self.params, self.region.column_top());
         self.lattice_calibration = sums
             .iter()
-            .map(|&(s, n)| if n == 0 { 1.0 } else { (s / n as f64) as f32 })
+            .enumerate()
+            .map(|(k, &(s, n))| {
+                let height = params.height((k as f32 + 0.5) * dx, top);
+                (height, if n == 0 { 1.0 } else { (s / n as f64) as f32 })
+            })
             .collect();
         for i in 0..self.fluid.len() {
             self.fluid.density[i] = self.frozen_density(self.fluid.agl[i]);

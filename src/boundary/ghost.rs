@@ -49,10 +49,13 @@ pub struct Ghosts {
     /// Foot point on the surface.
     pub foot: Vec<Vec3>,
     pub mass: Vec<f32>,
-    /// WCSPH with gravity only (empty otherwise): the hydrostatic pressure
-    /// at the ghost's height below the terrain, the part its `pressure`
-    /// leaves out, as the fluid's does ([`crate::sph::solver::hydrostatic`]).
+    /// WCSPH with gravity only (empty otherwise): the background pressure
+    /// at the ghost's altitude, the part its `pressure` leaves out, as the
+    /// fluid's does ([`crate::sph::solver::hydrostatic`]).
     pub background: Vec<f32>,
+    /// Altitude of the background's ground: the mean height of the ghosts'
+    /// foot points, set with the layout.
+    pub datum: f32,
     pub density: Vec<f32>,
     pub pressure: Vec<f32>,
     pub vel: Vec<Vec3>,
@@ -149,7 +152,6 @@ impl Ghosts {
         self.mass.clear();
         self.background.clear();
         let compressed = params.compressed_column();
-        let top = region.column_top();
         for j in j0..=j1 {
             for i in i0..=i1 {
                 let cx = lo.x + (i as f64 + 0.5) * dx;
@@ -203,17 +205,25 @@ impl Ghosts {
                             self.foot.push(local(f));
                             self.normal.push(n.as_vec3());
                             self.mass.push(params.mass * (weight * kappa) as f32);
-                            if compressed {
-                                let below = (g.z - terrain.height(g.x, g.y)) as f32;
-                                let zeta = params.mass_height(below, top);
-                                self.background.push(params.hydrostatic(zeta, top));
-                            }
                         }
                     }
                 }
             }
         }
         let n = self.pos.len();
+        self.datum = if n == 0 {
+            0.0
+        } else {
+            (self.foot.iter().map(|f| f.z as f64).sum::<f64>() / n as f64) as f32
+        };
+        if let Some(column) = params.column(region.column_top()) {
+            let (rho0, datum) = (params.rho0, self.datum);
+            self.background.extend(
+                self.pos
+                    .iter()
+                    .map(|g| params.pressure(rho0 * column.density_ratio(g.z - datum))),
+            );
+        }
         self.density.clear();
         self.density.resize(n, params.rho0);
         self.pressure.clear();

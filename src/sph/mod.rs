@@ -243,7 +243,7 @@ impl Params {
         }
         let (k, a) = self.column_constants(top);
         let crest = (a.powf(6.0 / 7.0) - 1.0) / k;
-        Some(Column { k, a, crest })
+        Some(Column { k, crest })
     }
 
     /// Whether gravity compresses the column: with gravity and an equation of
@@ -265,18 +265,17 @@ impl Params {
 #[derive(Clone, Copy, Debug)]
 pub struct Column {
     k: f64,
-    a: f64,
-    /// Height of the column's top (pressure 0) above ground.
+    /// Height of the column's top (pressure 0) above its ground.
     crest: f64,
 }
 
 impl Column {
-    /// (density over rest density, mass height) at `height` above ground.
+    /// Density over rest density at `height` above the column's ground
+    /// (below it, the profile continued).
     #[inline]
-    pub fn at(&self, height: f32) -> (f32, f32) {
+    pub fn density_ratio(&self, height: f32) -> f32 {
         let r6 = (1.0 + self.k * (self.crest - height as f64)).max(1e-9);
-        let r = r6.powf(1.0 / 6.0);
-        (r as f32, (6.0 / (7.0 * self.k) * (self.a - r6 * r)) as f32)
+        r6.powf(1.0 / 6.0) as f32
     }
 }
 
@@ -324,12 +323,10 @@ pub struct Fluid {
     /// Boundary layer only (empty otherwise): every fluid particle's height
     /// above the ground at the start of the substep, m.
     pub above: Vec<f32>,
-    /// WCSPH with gravity only (empty otherwise): for every SPH particle,
-    /// ρh(z − G)·(−∇G, 1), with ρh the hydrostatic density at its height
-    /// z − G above the terrain G: its z is the hydrostatic density, and
-    /// times g/ρ the acceleration the hydrostatic pressure gives exactly
-    /// ([`crate::sph::solver::hydrostatic`]).
-    pub hydro: Vec<Vec3>,
+    /// WCSPH with gravity only (empty otherwise): every fluid particle's
+    /// background density, the hydrostatic column's at its altitude above
+    /// the ghosts' datum ([`crate::sph::solver::hydrostatic`]).
+    pub hydro: Vec<f32>,
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
@@ -377,7 +374,7 @@ impl Fluid {
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
             + self.above.capacity() * 4
-            + self.hydro.capacity() * 12
+            + self.hydro.capacity() * 4
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
             + self.pressure_rate.capacity() * 4
@@ -399,7 +396,7 @@ impl Fluid {
         self.above
             .resize(if params.boundary_layer() { n } else { 0 }, 0.0);
         self.hydro
-            .resize(if params.compressed_column() { n } else { 0 }, Vec3::ZERO);
+            .resize(if params.compressed_column() { n } else { 0 }, 0.0);
         self.pressure.resize(n, 0.0);
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);

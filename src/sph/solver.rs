@@ -33,8 +33,8 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     hydrostatic(sim);
     heights(sim);
     // 2. Pressure: Tait equation of state (eq. 38); frozen sets keep theirs.
-    //    With gravity, less the hydrostatic pressure at each height, whose
-    //    force the body forces take exactly.
+    //    With gravity, less a level hydrostatic background, whose force the
+    //    body forces take exactly.
     pressure(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
@@ -163,10 +163,13 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
     }
 }
 
-/// With gravity (WCSPH), the hydrostatic column at every SPH particle's
-/// height z − G above the terrain G: `hydro` ([`crate::sph::Fluid::hydro`]),
-/// and the density sum times the initial lattice's calibration at the
-/// particle's mass height ([`Sim::lattice_calibration`]); nothing otherwise.
+/// With gravity (WCSPH): every fluid particle's background density `hydro`
+/// ([`crate::sph::Fluid::hydro`]), the hydrostatic column's at its altitude
+/// above the ghosts' datum (the footprint's mean ground height), and every
+/// SPH particle's density sum times the initial lattice's calibration at
+/// its height above the ground below it ([`Sim::lattice_calibration`]);
+/// nothing otherwise. The pressure pass takes the background pressure off
+/// and the force pass adds its force, g·ρb/ρ upwards, exactly.
 ///
 /// Why: a pressure that rises by c²ρ0 per unit relative density turns the
 /// kernel sums' small errors into large forces. The symmetric pressure
@@ -176,46 +179,56 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
 /// 0.08% (3D) above the hydrostatic density at the foot, which at
 /// c = 300 m/s over 200 m is 1–4% of the bottom pressure against the frozen
 /// ring's exact one: a jet along the ground at the ring. With the
-/// hydrostatic part taken off the pressure and its force added exactly,
-/// and the sums calibrated, the column starts, and stays, at rest.
+/// background taken off and the sums calibrated, the column starts, and
+/// stays, at rest. The background is level (a function of altitude), as
+/// still air's isobars are, so that over steep terrain it adds no sideways
+/// force; the frozen sets, which follow the terrain, carry the difference.
 pub(super) fn hydrostatic(sim: &mut Sim) {
     let Some(column) = sim.params.column(sim.region.column_top()) else {
         return;
     };
     let (terrain, anchor, rho0) = (&sim.terrain, sim.anchor, sim.params.rho0);
     let (calibration, dx) = (&sim.lattice_calibration, sim.region.dx);
-    let two_d = sim.two_d();
+    let datum = sim.ghosts.datum;
     let f = &mut sim.fluid;
     let (pos, set) = (&f.pos, &f.set);
     (&mut f.hydro, &mut f.density)
         .into_par_iter()
         .enumerate()
         .for_each(|(i, (hydro, rho))| {
-            if set[i] != Set::Sph {
-                return;
-            }
             let x = pos[i];
-            let (wx, wy) = (anchor.x + x.x as f64, anchor.y + x.y as f64);
-            let ground = terrain.height(wx, wy) as f32;
-            let (r, zeta) = column.at(x.z - ground);
-            let slope = ghost::terrain_gradient(terrain, anchor, Vec2::new(x.x, x.y), two_d);
-            *hydro = Vec3::new(-slope.x, -slope.y, 1.0) * (rho0 * r);
-            *rho *= calibration_at(calibration, zeta / dx - 0.5);
+            *hydro = rho0 * column.density_ratio(x.z - datum);
+            if set[i] == Set::Sph {
+                let ground = terrain.height(anchor.x + x.x as f64, anchor.y + x.y as f64) as f32;
+                *rho *= calibration_at(calibration, x.z - ground, dx);
+            }
         });
 }
 
-/// The calibration table at fractional layer `u` (layer k's centre at
-/// u = k), linear between layers and the end layers' value beyond them.
+/// The calibration table (height above ground, factor) of the lattice's
+/// layers at `height`: linear between layers, the end layers' factor beyond
+/// them. The layers lie about `dx` apart (closer with the compression), so
+/// the guess from the height is at most a few layers off.
 #[inline]
-fn calibration_at(table: &[f32], u: f32) -> f32 {
-    let last = table.len().saturating_sub(1);
-    if last == 0 {
-        return table.first().copied().unwrap_or(1.0);
+fn calibration_at(table: &[(f32, f32)], height: f32, dx: f32) -> f32 {
+    let (Some(first), Some(last)) = (table.first(), table.last()) else {
+        return 1.0;
+    };
+    if height <= first.0 {
+        return first.1;
     }
-    let u = u.clamp(0.0, last as f32);
-    let k = (u as usize).min(last - 1);
-    let t = u - k as f32;
-    table[k] * (1.0 - t) + table[k + 1] * t
+    if height >= last.0 {
+        return last.1;
+    }
+    let mut k = ((height / dx - 0.5) as usize).min(table.len() - 2);
+    while k > 0 && table[k].0 > height {
+        k -= 1;
+    }
+    while table[k + 1].0 < height {
+        k += 1;
+    }
+    let ((z0, f0), (z1, f1)) = (table[k], table[k + 1]);
+    f0 + (f1 - f0) * (height - z0) / (z1 - z0)
 }
 
 /// With the boundary layer, every fluid particle's height above the ground
@@ -240,8 +253,7 @@ pub(super) fn heights(sim: &mut Sim) {
 
 /// Pressure of every fluid particle: the equation of state's for the SPH
 /// set, the hydrostatic one for the frozen sets; with the compressed column
-/// ([`hydrostatic`]) less the hydrostatic pressure at the particle's height,
-/// which leaves 0 for the frozen sets.
+/// less the background pressure at the particle's altitude ([`hydrostatic`]).
 pub(super) fn pressure(sim: &mut Sim) {
     let p = sim.params;
     let top = sim.region.column_top();
@@ -254,9 +266,9 @@ pub(super) fn pressure(sim: &mut Sim) {
         .for_each(|(i, (pr, rho))| {
             *pr = match (set[i] == Set::Sph, compressed) {
                 (true, false) => p.pressure(*rho),
-                (true, true) => p.pressure(*rho) - p.pressure(hydro[i].z),
+                (true, true) => p.pressure(*rho) - p.pressure(hydro[i]),
                 (false, false) => p.hydrostatic(agl[i], top),
-                (false, true) => 0.0,
+                (false, true) => p.hydrostatic(agl[i], top) - p.pressure(hydro[i]),
             };
         });
 }
@@ -409,7 +421,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         };
         let mut a = -ap + visc + body;
         if compressed {
-            a += hydro[i] * (p.gravity / ri);
+            a.z += p.gravity * hydro[i] / ri;
         }
         *acc = a * region.blend(Vec2::new(xi.x, xi.y) - c, at);
     });
