@@ -20,12 +20,16 @@
 //! cargo run --release --example accuracy -- report docs/accuracy-runs.tsv
 //! ```
 //!
+//! `sampler-limit` prints what the sampler reads of the exact flows on the
+//! particle layout ([`sampler`]).
+//!
 //! `report` writes `docs/accuracy-vs-cost.md` (the table, the observed order
 //! of convergence) and `docs/accuracy-vs-cost.png` (error against cost,
 //! log-log, one line per solver over the spacing sweep).
 
 mod plot;
 mod presets;
+mod sampler;
 
 use std::time::Instant;
 use windsph::glam::{DVec3, Vec3};
@@ -461,13 +465,14 @@ fn main() {
             let machine = get("machine").unwrap_or_else(|| "2 threads".to_string());
             presets::report(path, &machine);
         }
+        Some("sampler-limit") => sampler::limit(),
         Some("report") => {
             let path = args.get(1).expect("report needs the results file");
             let machine = get("machine").unwrap_or_else(|| "2 threads".to_string());
             report(path, &machine);
         }
         _ => {
-            eprintln!("usage: accuracy run|presets [threads=N] [only=TEXT] > runs.tsv | accuracy report|presets-report runs.tsv [machine=TEXT]");
+            eprintln!("usage: accuracy run|presets [threads=N] [only=TEXT] > runs.tsv | accuracy report|presets-report runs.tsv [machine=TEXT] | accuracy sampler-limit");
             std::process::exit(2);
         }
     }

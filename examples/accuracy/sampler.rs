@@ -1,0 +1,96 @@
+//! What the sampler can report of the exact flows: potential flow over the
+//! semicircle (2D) and the hemisphere (3D) put on the fill's particle
+//! layout (terrain-following columns of one spacing, layers at (k + ½)Δ
+//! above the ground), then read as `Domain::sample` reads the particles: a
+//! Shepard average with the poly6 weight (h² − r²)³ over the fluid within
+//! the support h = ratio·Δ. Averaged over the lattice's horizontal offsets
+//! (8 in 2D, 4 × 4 in 3D), as a moving flow passes them.
+//!
+//! Even with every particle's velocity exact, the sample at the surface
+//! averages the flow over the support above it, where the speed falls from
+//! its surface value: the floor of the error at the surface at a spacing,
+//! whatever the solver.
+//!
+//! ```text
+//! cargo run --release --example accuracy -- sampler-limit
+//! ```
+
+/// Potential flow past a cylinder of unit radius (wind 1 along +x): speed.
+fn cylinder(x: f64, z: f64) -> f64 {
+    let (r2, x2, z2) = (x * x + z * z, x * x, z * z);
+    // |1 − 1/ζ²| for ζ = x + iz.
+    let (re, im) = ((x2 - z2) / (r2 * r2), -2.0 * x * z / (r2 * r2));
+    ((1.0 - re).powi(2) + im * im).sqrt()
+}
+
+/// Potential flow past a sphere of unit radius (wind 1 along +x): speed.
+fn sphere(x: f64, y: f64, z: f64) -> f64 {
+    let r = (x * x + y * y + z * z).sqrt();
+    let c = x / r;
+    let s = (1.0 - c * c).max(0.0).sqrt();
+    let ur = (1.0 - 1.0 / r.powi(3)) * c;
+    let ut = -(1.0 + 0.5 / r.powi(3)) * s;
+    (ur * ur + ut * ut).sqrt()
+}
+
+/// The sample at height `zs` (radii) above the centre, at `per_a` spacings
+/// per radius and support `ratio` spacings.
+fn read(three: bool, per_a: f64, ratio: f64, zs: f64) -> f64 {
+    let dx = 1.0 / per_a;
+    let h = ratio * dx;
+    let offsets = if three { 4 } else { 8 };
+    let reach = (h / dx).ceil() as i64 + 1;
+    let layers = (3.0 * ratio).ceil() as i64 + 2;
+    let (mut total, mut count) = (0.0, 0);
+    for ox in 0..offsets {
+        for oy in 0..(if three { offsets } else { 1 }) {
+            let off = |o: usize| ((o as f64 + 0.5) / offsets as f64 - 0.5) * dx;
+            let (mut sw, mut su) = (0.0, 0.0);
+            for i in -reach..=reach {
+                for j in if three { -reach..=reach } else { 0..=0 } {
+                    let x = i as f64 * dx + off(ox);
+                    let y = if three { j as f64 * dx + off(oy) } else { 0.0 };
+                    let ground = (1.0 - x * x - y * y).max(0.0).sqrt();
+                    for k in 0..layers {
+                        let z = ground + (k as f64 + 0.5) * dx;
+                        let r2 = x * x + y * y + (z - zs).powi(2);
+                        if r2 >= h * h {
+                            continue;
+                        }
+                        let w = (h * h - r2).powi(3);
+                        sw += w;
+                        su += w * if three { sphere(x, y, z) } else { cylinder(x, z) };
+                    }
+                }
+            }
+            total += su / sw;
+            count += 1;
+        }
+    }
+    total / count as f64
+}
+
+pub fn limit() {
+    println!("| scene | spacing | h/Δ | at the surface | exact | short by | at 0.1a | exact | short by |");
+    println!("|---|---|---|---:|---:|---:|---:|---:|---:|");
+    for (three, name, spacings) in [
+        (false, "semicircle (2D)", &[10.0, 14.0, 20.0, 40.0][..]),
+        (true, "hemisphere (3D)", &[10.0, 20.0, 40.0][..]),
+    ] {
+        let (top, near) = if three {
+            (1.5, sphere(0.0, 0.0, 1.1))
+        } else {
+            (2.0, cylinder(0.0, 1.1))
+        };
+        for &per_a in spacings {
+            for ratio in [2.0, 2.5] {
+                let (s, n) = (read(three, per_a, ratio, 1.0), read(three, per_a, ratio, 1.1));
+                println!(
+                    "| {name} | a/{per_a} | {ratio} | {s:.3} U | {top:.3} U | {:.1}% | {n:.3} U | {near:.3} U | {:.1}% |",
+                    100.0 * (1.0 - s / top),
+                    100.0 * (1.0 - n / near)
+                );
+            }
+        }
+    }
+}
