@@ -79,7 +79,25 @@ impl Region {
     /// axis): travel modulo one spacing, in [−Δ/2, Δ/2).
     pub fn phase(&self, travel: glam::DVec2) -> Vec2 {
         let dx = self.dx as f64;
-        let f = |t: f64| ((t + 0.5 * dx).rem_euclid(dx) - 0.5 * dx) as f32;
+        // floor rather than `rem_euclid`, whose `fmod` cost 2.5% of a
+        // boundary-layer substep (a phase per particle); both ends are
+        // guarded against rounding.
+        let f = |t: f64| {
+            let u = t + 0.5 * dx;
+            let mut r = u - (u / dx).floor() * dx;
+            if r < 0.0 {
+                r += dx;
+            } else if r >= dx {
+                r -= dx;
+            }
+            // The cast may round a phase just below Δ/2 up to it.
+            let phase = (r - 0.5 * dx) as f32;
+            if phase >= 0.5 * self.dx {
+                phase - self.dx
+            } else {
+                phase
+            }
+        };
         match self.dim {
             Dim::Three => Vec2::new(f(travel.x), f(travel.y)),
             Dim::Two => Vec2::new(f(travel.x), 0.0),
@@ -179,4 +197,46 @@ impl Region {
 #[inline]
 pub fn frozen_velocity(wind: Vec3, grad: Vec2) -> Vec3 {
     Vec3::new(wind.x, wind.y, wind.x * grad.x + wind.y * grad.y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The phase is the travel less a whole number of spacings, in
+    /// [−Δ/2, Δ/2), on both sides of every wrap and far from the origin.
+    #[test]
+    fn the_phase_is_the_travel_modulo_one_spacing() {
+        let region = Region::new(&Config::default());
+        assert_eq!(region.dim, Dim::Three);
+        let dx = region.dx as f64;
+        let mut travels = vec![
+            0.0,
+            -0.0,
+            0.5 * dx,
+            -0.5 * dx,
+            dx,
+            -dx,
+            1e6,
+            -1e6 - 0.5 * dx,
+        ];
+        for k in -2000..2000 {
+            let t = k as f64 * 0.37 * dx;
+            travels.extend([t, t + 0.5 * dx, t - 0.5 * dx, t + 1e-9, t - 1e-9]);
+        }
+        for &t in &travels {
+            let p = region.phase(glam::DVec2::new(t, -t));
+            for (got, t) in [(p.x as f64, t), (p.y as f64, -t)] {
+                assert!(
+                    (-0.5 * dx..0.5 * dx).contains(&got),
+                    "travel {t}: phase {got} outside [−Δ/2, Δ/2)"
+                );
+                let turns = (t - got) / dx;
+                assert!(
+                    (turns - turns.round()).abs() < 1e-6,
+                    "travel {t}: phase {got} is not the travel less whole spacings"
+                );
+            }
+        }
+    }
 }

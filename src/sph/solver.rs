@@ -27,7 +27,8 @@ const CHUNK: usize = 4096;
 /// One substep of at most `max_dt` seconds.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 1. Density: poly6 number density over fluid and ghosts (eqs. 39–40),
-    //    and the near pressure of the anti-clustering term; with the
+    //    and the near pressure of the anti-clustering term; with gravity,
+    //    the hydrostatic background and the lattice's calibration; with the
     //    boundary layer, every particle's height above ground.
     density::<false>(sim);
     hydrostatic(sim);
