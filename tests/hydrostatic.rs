@@ -65,8 +65,9 @@ fn profile_errors(d: &Domain, n: usize) -> (f64, f64) {
     (worst_rho, worst_p)
 }
 
-/// (the bottom pressure's share that one per cent of it is in density, at
-/// the column's foot): 0.01·gL/(c²(1 + 6gL/c²)), see the module doc.
+/// The density error that is 1% of the bottom pressure through the
+/// equation of state at the column's foot, 0.01·gL/(c²(1 + 6gL/c²)) (see
+/// the module doc).
 fn density_bound(d: &Domain, n: usize) -> f64 {
     let p = d.params().unwrap();
     let gl = p.gravity as f64 * n as f64 * d.config().particle_spacing_m;

@@ -176,8 +176,8 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
 /// kernel sums' small errors into large forces. The symmetric pressure
 /// gradient of a hydrostatic column on the lattice falls short of ρg by a
 /// few per cent (poly6 at h = 2Δ), so the column sagged at once, fastest
-/// in the bottom layer; and the compressed lattice sums 0.02% (2D) to
-/// 0.08% (3D) above the hydrostatic density at the foot, which at
+/// in the bottom layer; and the compressed lattice sums 0.02% below (2D)
+/// or 0.08% above (3D) the hydrostatic density at the foot, which at
 /// c = 300 m/s over 200 m is 1–4% of the bottom pressure against the frozen
 /// ring's exact one: a jet along the ground at the ring. With the
 /// background taken off and the sums calibrated, the column starts, and
