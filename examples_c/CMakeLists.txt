@@ -50,6 +50,13 @@ target_link_libraries(api_test PRIVATE windsph)
 add_dependencies(api_test windsph_cargo)
 add_test(NAME api_test_asan_ubsan COMMAND api_test)
 
+add_executable(determinism_test determinism_test.c)
+target_compile_options(determinism_test PRIVATE ${STRICT} ${SANITIZE})
+target_link_options(determinism_test PRIVATE ${SANITIZE})
+target_link_libraries(determinism_test PRIVATE windsph m)
+add_dependencies(determinism_test windsph_cargo)
+add_test(NAME determinism_c_api COMMAND determinism_test)
+
 add_executable(cpp_test cpp_test.cpp)
 target_compile_options(cpp_test PRIVATE ${STRICT})
 target_link_libraries(cpp_test PRIVATE windsph)

@@ -1,7 +1,8 @@
 //! Results do not depend on the number of threads: for each solver, the
-//! state after 300 substeps (WCSPH) or 60 (DFSPH, some 20 s) over a ridge,
+//! state after 500 substeps over a ridge (WCSPH some 8 s, DFSPH some 110 s),
 //! with a move halfway, is identical to the bit with 1 and 2 threads, and
-//! across runs.
+//! across runs. The same through the C API: `examples_c/determinism_test.c`
+//! (ctest `determinism_c_api`).
 
 mod common;
 
@@ -21,10 +22,7 @@ fn run(solver: Solver, threads: u32) -> Vec<(u32, [u32; 6])> {
     d.load_heightmap(ridge_terrain(false)).unwrap();
     d.set_center(-100.0, 0.0).unwrap();
     d.set_global_wind(Vec3::new(14.0, 6.0, 0.0)).unwrap();
-    let substeps = match solver {
-        Solver::Wcsph => 300,
-        Solver::Dfsph => 60,
-    };
+    let substeps = 500;
     for k in 0..substeps {
         d.substep(1.0).unwrap();
         if k == substeps / 2 {

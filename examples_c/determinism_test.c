@@ -1,0 +1,125 @@
+/* Determinism through the C API: the same calls give the same air, to the
+ * bit, across two runs and between 1 and 2 threads, for each solver. Each
+ * run takes at least 500 substeps over a Gaussian ridge (20 m spacing, a
+ * 400 m × 400 m × 200 m region, wind 14/6 m/s, a move of the centre
+ * halfway); then every sample of a grid through the footprint (wind,
+ * density, source) and the statistics are compared. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "windsph.h"
+
+#define COLS 201
+#define CELL 20.0
+#define NX 51
+#define NZ 40
+#define SUBSTEPS 500
+
+static void fail(const char *what) {
+  char msg[512];
+  wsph_last_error_message(msg, sizeof msg);
+  fprintf(stderr, "determinism_test: %s (%s)\n", what, msg);
+  exit(1);
+}
+
+/* The air after the run, as the C API shows it, and the calls that made it. */
+struct Air {
+  WsphSample samples[NX * NX * NZ];
+  WsphStats stats;
+  unsigned calls, move_at;
+};
+
+/* Steps of 1/30 s: with `ref` NULL until SUBSTEPS substeps have been taken,
+ * moving the centre at the first call that reaches SUBSTEPS / 2 (the calls
+ * are recorded); otherwise the calls of `ref`. */
+static void run(uint32_t solver, uint32_t threads, const struct Air *ref, struct Air *air) {
+  static float heights[COLS * COLS];
+  static double points[NX * NX * NZ * 3];
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  const float wind[3] = {14.0f, 6.0f, 0.0f};
+  unsigned i, j, k, n = 0, done = 0;
+  for (j = 0; j < COLS; j++)
+    for (i = 0; i < COLS; i++) {
+      double x = -2000.0 + CELL * i;
+      heights[j * COLS + i] = (float)(150.0 * exp(-(x / 300.0) * (x / 300.0)));
+    }
+  wsph_config_default(&cfg);
+  cfg.particle_spacing_m = 20.0;
+  cfg.half_extent_x_m = 200.0;
+  cfg.half_extent_y_m = 200.0;
+  cfg.height_m = 200.0;
+  cfg.threads = threads;
+  cfg.solver = solver;
+  if (wsph_domain_create(&cfg, &d) != WSPH_OK) fail("create");
+  if (wsph_domain_load_heightmap(d, heights, COLS, COLS, CELL, CELL, -2000.0, -2000.0) != WSPH_OK)
+    fail("load_heightmap");
+  if (wsph_domain_set_center(d, -100.0, 0.0) != WSPH_OK) fail("set_center");
+  if (wsph_domain_set_global_wind(d, wind) != WSPH_OK) fail("set_global_wind");
+  memset(&air->stats, 0, sizeof air->stats);
+  air->move_at = ref ? ref->move_at : 0;
+  while (ref ? done < ref->calls : air->stats.substeps_total < SUBSTEPS) {
+    if (wsph_domain_step(d, 1.0 / 30.0) != WSPH_OK) fail("step");
+    done++;
+    if (wsph_domain_stats(d, &air->stats) != WSPH_OK) fail("stats");
+    if (!ref && air->move_at == 0 && air->stats.substeps_total >= SUBSTEPS / 2) air->move_at = done;
+    if (done == air->move_at)
+      if (wsph_domain_set_center(d, -50.0, 20.0) != WSPH_OK) fail("set_center");
+  }
+  air->calls = done;
+  for (k = 0; k < NZ; k++)
+    for (j = 0; j < NX; j++)
+      for (i = 0; i < NX; i++) {
+        points[3 * n] = -300.0 + 10.0 * i;
+        points[3 * n + 1] = -250.0 + 10.0 * j;
+        points[3 * n + 2] = 5.0 + 10.0 * k;
+        n++;
+      }
+  if (wsph_domain_sample_wind_batch(d, points, n, air->samples) != WSPH_OK) fail("sample_wind_batch");
+  wsph_domain_destroy(d);
+}
+
+static int same(const struct Air *a, const struct Air *b, const char *what) {
+  size_t i, differing = 0;
+  for (i = 0; i < (size_t)NX * NX * NZ; i++)
+    differing += memcmp(&a->samples[i], &b->samples[i], sizeof(WsphSample)) != 0;
+  if (differing || a->stats.substeps_total != b->stats.substeps_total ||
+      a->stats.sim_time_s != b->stats.sim_time_s || a->stats.density_min != b->stats.density_min ||
+      a->stats.density_mean != b->stats.density_mean || a->stats.density_max != b->stats.density_max ||
+      a->stats.max_speed_mps != b->stats.max_speed_mps ||
+      a->stats.total_mass_kg != b->stats.total_mass_kg) {
+    fprintf(stderr, "determinism_test: %s: %zu of %d samples differ; substeps %llu / %llu\n", what,
+            differing, NX * NX * NZ, (unsigned long long)a->stats.substeps_total,
+            (unsigned long long)b->stats.substeps_total);
+    return 0;
+  }
+  return 1;
+}
+
+int main(void) {
+  static struct Air one, two, again;
+  const uint32_t solvers[2] = {WSPH_SOLVER_WCSPH, WSPH_SOLVER_DFSPH};
+  const char *names[2] = {"WCSPH", "DFSPH"};
+  int s, ok = 1;
+  for (s = 0; s < 2; s++) {
+    size_t i, moving = 0;
+    run(solvers[s], 1, NULL, &one);
+    run(solvers[s], 2, &one, &two);
+    run(solvers[s], 2, &one, &again);
+    for (i = 0; i < (size_t)NX * NX * NZ; i++)
+      moving += one.samples[i].source == WSPH_SOURCE_SPH && one.samples[i].wind_mps[0] != 0.0f;
+    printf("%s: %u steps of 1/30 s, %llu substeps (%.1f s); %zu of %d samples in the SPH region with wind\n",
+           names[s], one.calls, (unsigned long long)one.stats.substeps_total, one.stats.sim_time_s,
+           moving, NX * NX * NZ);
+    if (moving == 0) {
+      fprintf(stderr, "determinism_test: %s: no sample reads the SPH region\n", names[s]);
+      ok = 0;
+    }
+    ok &= same(&one, &two, "1 against 2 threads");
+    ok &= same(&two, &again, "two runs with 2 threads");
+  }
+  if (ok) printf("determinism_test: identical to the bit\n");
+  return ok ? 0 : 1;
+}
