@@ -212,7 +212,10 @@ typedef struct WsphStats {
 // step hit max_substeps: advanced partially, state valid.
 #define WSPH_ERR_BUDGET 7
 
-// Non-finite state detected; the domain was re-initialised.
+// Non-finite state detected in a substep: the domain was re-initialised
+// from the global wind (the particles laid out as at creation, the mass
+// and the counts unchanged), no sample sees the bad state, and the next
+// step goes on from there.
 #define WSPH_ERR_UNSTABLE 8
 
 // An allocation the request needs was refused.

@@ -323,6 +323,25 @@ impl Sim {
     }
 }
 
+#[cfg(test)]
+impl Domain {
+    /// Makes the velocity of the first SPH particle NaN, as a numerical
+    /// failure would; false when there is none.
+    pub(crate) fn poison(&mut self) -> bool {
+        let Some(sim) = self.sim.as_mut() else {
+            return false;
+        };
+        let f = &mut sim.fluid;
+        match (0..f.len()).find(|&i| f.set[i] == Set::Sph) {
+            Some(i) => {
+                f.vel[i] = Vec3::NAN;
+                true
+            }
+            None => false,
+        }
+    }
+}
+
 /// The error of a call that needs terrain before any was loaded.
 fn no_terrain() -> Error {
     Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded")

@@ -17,7 +17,8 @@ pub enum ErrorKind {
     Format,
     /// `step` hit `max_substeps`: it advanced partially and the state is valid.
     Budget,
-    /// A non-finite state was detected; the domain was re-initialised.
+    /// A non-finite state was detected; the domain was re-initialised from
+    /// the global wind, as at creation.
     Unstable,
     /// An allocation the request needs is larger than the library accepts.
     OutOfMemory,

@@ -47,4 +47,95 @@ mod tests {
         );
         assert_eq!(panicking_entry(""), WSPH_OK);
     }
+
+    fn last_message() -> String {
+        let mut buf = [0 as std::ffi::c_char; 512];
+        // SAFETY: a writable buffer of its length.
+        unsafe { wsph_last_error_message(buf.as_mut_ptr(), buf.len()) };
+        // SAFETY: NUL-terminated by the call.
+        unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    /// A non-finite value in the state: `step` returns WSPH_ERR_UNSTABLE
+    /// with a message that says so, the domain starts again from the global
+    /// wind (every sample finite, the SPH region at that wind, the mass
+    /// and the particle counts unchanged), and the next step runs.
+    #[test]
+    fn a_non_finite_state_is_reported_and_the_domain_starts_again_from_the_wind() {
+        let mut cfg = std::mem::MaybeUninit::<WsphConfig>::uninit();
+        // SAFETY: the call writes the whole config.
+        let mut cfg = unsafe {
+            wsph_config_default(cfg.as_mut_ptr());
+            cfg.assume_init()
+        };
+        cfg.particle_spacing_m = 20.0;
+        cfg.half_extent_x_m = 200.0;
+        cfg.half_extent_y_m = 200.0;
+        cfg.height_m = 200.0;
+        let mut d: *mut WsphDomain = std::ptr::null_mut();
+        // SAFETY: valid pointers throughout; `d` is live until destroyed.
+        unsafe {
+            assert_eq!(wsph_domain_create(&cfg, &mut d), WSPH_OK);
+            let flat = [0.0f32; 4];
+            assert_eq!(
+                wsph_domain_load_heightmap(d, flat.as_ptr(), 2, 2, 1e4, 1e4, -5e3, -5e3),
+                WSPH_OK
+            );
+            assert_eq!(wsph_domain_set_center(d, 0.0, 0.0), WSPH_OK);
+            let wind = [12.0f32, -5.0, 0.0];
+            assert_eq!(wsph_domain_set_global_wind(d, wind.as_ptr()), WSPH_OK);
+            assert_eq!(wsph_domain_step(d, 0.5), WSPH_OK);
+            let mut before = WsphStats::default();
+            assert_eq!(wsph_domain_stats(d, &mut before), WSPH_OK);
+
+            assert!((*d).inner.poison(), "no SPH particle to poison");
+            assert_eq!(wsph_domain_step(d, 0.5), WSPH_ERR_UNSTABLE);
+            let msg = last_message();
+            assert!(
+                msg.contains("non-finite") && msg.contains("re-initialised from the global wind"),
+                "{msg}"
+            );
+            let mut after = WsphStats::default();
+            assert_eq!(wsph_domain_stats(d, &mut after), WSPH_OK);
+            assert_eq!(after.sph_particles, before.sph_particles);
+            assert_eq!(after.inflow_particles, before.inflow_particles);
+            assert_eq!(after.total_mass_kg, before.total_mass_kg);
+            assert!(after.max_speed_mps.is_finite() && after.density_mean.is_finite());
+            let mut points = Vec::new();
+            for i in 0..=20 {
+                for k in 0..=12 {
+                    points.extend([-250.0 + 25.0 * i as f64, 30.0, -20.0 + 20.0 * k as f64]);
+                }
+            }
+            let mut samples = vec![WsphSample::default(); points.len() / 3];
+            assert_eq!(
+                wsph_domain_sample_wind_batch(
+                    d,
+                    points.as_ptr(),
+                    samples.len(),
+                    samples.as_mut_ptr()
+                ),
+                WSPH_OK
+            );
+            let mut in_region = 0;
+            for (s, p) in samples.iter().zip(points.chunks(3)) {
+                let values = s.wind_mps.iter().chain([&s.density_kgm3]);
+                assert!(
+                    values.clone().all(|v| v.is_finite()),
+                    "sample at {p:?}: {s:?}"
+                );
+                if s.source == WSPH_SOURCE_SPH {
+                    in_region += 1;
+                    for (got, want) in s.wind_mps.iter().zip(wind) {
+                        assert!((got - want).abs() < 1e-4, "sample at {p:?}: {s:?}");
+                    }
+                }
+            }
+            assert!(in_region > 50, "{in_region} samples in the SPH region");
+            assert_eq!(wsph_domain_step(d, 0.5), WSPH_OK);
+            wsph_domain_destroy(d);
+        }
+    }
 }

@@ -28,7 +28,10 @@ pub const WSPH_ERR_IO: WsphStatus = 5;
 pub const WSPH_ERR_FORMAT: WsphStatus = 6;
 /// step hit max_substeps: advanced partially, state valid.
 pub const WSPH_ERR_BUDGET: WsphStatus = 7;
-/// Non-finite state detected; the domain was re-initialised.
+/// Non-finite state detected in a substep: the domain was re-initialised
+/// from the global wind (the particles laid out as at creation, the mass
+/// and the counts unchanged), no sample sees the bad state, and the next
+/// step goes on from there.
 pub const WSPH_ERR_UNSTABLE: WsphStatus = 8;
 /// An allocation the request needs was refused.
 pub const WSPH_ERR_OUT_OF_MEMORY: WsphStatus = 9;
