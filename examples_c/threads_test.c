@@ -1,0 +1,128 @@
+/* Several threads sampling one domain at once, between steps, get the same
+ * air as one thread does, to the bit: wsph_domain_sample_wind,
+ * wsph_domain_sample_wind_batch and wsph_domain_sample_force take a const
+ * domain and may run concurrently (never concurrently with a step on the
+ * same domain). Built twice: under ASan+UBSan, and under ThreadSanitizer
+ * where the compiler has it (ctest entries threads_asan_ubsan and
+ * threads_tsan). */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "windsph.h"
+
+#define THREADS 4
+#define ROUNDS 3
+#define NX 41
+#define NZ 25
+#define POINTS (NX * NX * NZ)
+#define COLS 201
+#define CELL 20.0
+
+static double points[POINTS * 3];
+static WsphSample reference[POINTS];
+static WsphForce reference_force;
+static const WsphProbe probes[2] = {{{-40.0, 0.0, 180.0}, 6.0f, 1.0f}, {{-40.0, 12.0, 180.0}, 6.0f, 1.0f}};
+static const float aircraft_velocity[3] = {30.0f, 0.0f, 0.0f};
+static const double reference_point[3] = {-40.0, 6.0, 180.0};
+
+struct Job {
+  const WsphDomain *d;
+  int index;
+  WsphSample samples[POINTS];
+  WsphForce force;
+  int failed;
+};
+
+static void fail(const char *what) {
+  char msg[512];
+  wsph_last_error_message(msg, sizeof msg);
+  fprintf(stderr, "threads_test: %s (%s)\n", what, msg);
+  exit(1);
+}
+
+/* Even threads sample point by point, odd ones in one batch; every thread
+ * also takes the force on the probes. */
+static void *sample_all(void *arg) {
+  struct Job *job = arg;
+  size_t i;
+  if (job->index % 2 == 0) {
+    for (i = 0; i < POINTS; i++)
+      if (wsph_domain_sample_wind(job->d, &points[3 * i], &job->samples[i]) != WSPH_OK) job->failed = 1;
+  } else if (wsph_domain_sample_wind_batch(job->d, points, POINTS, job->samples) != WSPH_OK) {
+    job->failed = 1;
+  }
+  if (wsph_domain_sample_force(job->d, probes, 2, aircraft_velocity, reference_point, &job->force) != WSPH_OK)
+    job->failed = 1;
+  return NULL;
+}
+
+int main(void) {
+  static float heights[COLS * COLS];
+  static struct Job jobs[THREADS];
+  pthread_t threads[THREADS];
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  const float wind[3] = {14.0f, 6.0f, 0.0f};
+  size_t i, j, k, n = 0, in_region = 0;
+  int round, t, ok = 1;
+  for (j = 0; j < COLS; j++)
+    for (i = 0; i < COLS; i++) {
+      double x = -2000.0 + CELL * i;
+      heights[j * COLS + i] = (float)(150.0 * exp(-(x / 300.0) * (x / 300.0)));
+    }
+  for (k = 0; k < NZ; k++)
+    for (j = 0; j < NX; j++)
+      for (i = 0; i < NX; i++) {
+        points[3 * n] = -300.0 + 15.0 * i;
+        points[3 * n + 1] = -300.0 + 15.0 * j;
+        points[3 * n + 2] = 5.0 + 12.0 * k;
+        n++;
+      }
+  wsph_config_default(&cfg);
+  cfg.particle_spacing_m = 20.0;
+  cfg.half_extent_x_m = 200.0;
+  cfg.half_extent_y_m = 200.0;
+  cfg.height_m = 200.0;
+  cfg.threads = 2;
+  if (wsph_domain_create(&cfg, &d) != WSPH_OK) fail("create");
+  if (wsph_domain_load_heightmap(d, heights, COLS, COLS, CELL, CELL, -2000.0, -2000.0) != WSPH_OK)
+    fail("load_heightmap");
+  if (wsph_domain_set_center(d, -100.0, 0.0) != WSPH_OK) fail("set_center");
+  if (wsph_domain_set_global_wind(d, wind) != WSPH_OK) fail("set_global_wind");
+  for (round = 0; round < ROUNDS; round++) {
+    if (wsph_domain_step(d, 1.0) != WSPH_OK) fail("step");
+    for (i = 0; i < POINTS; i++)
+      if (wsph_domain_sample_wind(d, &points[3 * i], &reference[i]) != WSPH_OK) fail("sample_wind");
+    if (wsph_domain_sample_force(d, probes, 2, aircraft_velocity, reference_point, &reference_force) != WSPH_OK)
+      fail("sample_force");
+    for (t = 0; t < THREADS; t++) {
+      jobs[t].d = d;
+      jobs[t].index = t;
+      jobs[t].failed = 0;
+      if (pthread_create(&threads[t], NULL, sample_all, &jobs[t]) != 0) fail("pthread_create");
+    }
+    for (t = 0; t < THREADS; t++) pthread_join(threads[t], NULL);
+    for (t = 0; t < THREADS; t++) {
+      size_t differing = 0;
+      for (i = 0; i < POINTS; i++) differing += memcmp(&jobs[t].samples[i], &reference[i], sizeof(WsphSample)) != 0;
+      if (jobs[t].failed || differing || memcmp(&jobs[t].force, &reference_force, sizeof(WsphForce)) != 0) {
+        fprintf(stderr, "threads_test: round %d, thread %d: %s, %zu of %d samples differ from one thread's\n",
+                round, t, jobs[t].failed ? "a call failed" : "calls ok", differing, POINTS);
+        ok = 0;
+      }
+    }
+  }
+  for (i = 0; i < POINTS; i++) in_region += reference[i].source == WSPH_SOURCE_SPH;
+  wsph_domain_destroy(d);
+  if (in_region == 0) {
+    fprintf(stderr, "threads_test: no sample in the SPH region\n");
+    return 1;
+  }
+  if (ok)
+    printf("threads_test: %d threads, %d rounds of %d samples (%zu in the SPH region) and a force: identical to one thread's\n",
+           THREADS, ROUNDS, POINTS, in_region);
+  return ok ? 0 : 1;
+}
