@@ -57,6 +57,13 @@ target_link_libraries(determinism_test PRIVATE windsph m)
 add_dependencies(determinism_test windsph_cargo)
 add_test(NAME determinism_c_api COMMAND determinism_test)
 
+add_executable(fuzz_test fuzz_test.c)
+target_compile_options(fuzz_test PRIVATE ${STRICT} ${SANITIZE})
+target_link_options(fuzz_test PRIVATE ${SANITIZE})
+target_link_libraries(fuzz_test PRIVATE windsph m)
+add_dependencies(fuzz_test windsph_cargo)
+add_test(NAME fuzz_asan_ubsan COMMAND fuzz_test)
+
 find_package(Threads REQUIRED)
 add_executable(threads_test threads_test.c)
 target_compile_options(threads_test PRIVATE ${STRICT} ${SANITIZE})
@@ -124,6 +131,16 @@ add_test(NAME fdm_no_wind_sinks
          COMMAND fdm_demo --wind 0 --seconds 120 --expect sink)
 set_tests_properties(fdm_no_wind_sinks PROPERTIES
   PASS_REGULAR_EXPRESSION "PASS: mean climb rate negative" TIMEOUT 1200)
+# The demo under valgrind memcheck: one second of spin-up and one of flight
+# (about a minute under valgrind).
+if(VALGRIND)
+  add_test(NAME fdm_demo_valgrind COMMAND ${VALGRIND} --error-exitcode=3 --leak-check=full
+           --errors-for-leak-kinds=definite $<TARGET_FILE:fdm_demo>
+           --wind 12 --from 315 --seconds 1 --spinup 1 --quiet)
+  set_tests_properties(fdm_demo_valgrind PROPERTIES TIMEOUT 1200)
+else()
+  add_test(NAME fdm_demo_valgrind COMMAND ${CMAKE_COMMAND} -E echo "valgrind not found: skipped")
+endif()
 
 # Install: lib/libwindsph.so.<major> (+ the libwindsph.so link), the header,
 # lib/pkgconfig/windsph.pc and lib/cmake/windsph/ for find_package(windsph).

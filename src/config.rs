@@ -338,7 +338,12 @@ impl Config {
                 "viscosity_alpha is {alpha}; it must be within [0, 1]"
             )));
         }
-        positive("rest_density_kgm3", self.rest_density_kgm3)?;
+        let rho0 = positive("rest_density_kgm3", self.rest_density_kgm3)?;
+        if rho0 > 1.0e4 {
+            return Err(Error::invalid(format!(
+                "rest_density_kgm3 is {rho0:?}; it must be within (0, 1e4] kg/m³"
+            )));
+        }
         let cfl = positive("cfl", self.cfl)?;
         if cfl > 0.5 {
             return Err(Error::invalid(format!(
@@ -351,7 +356,12 @@ impl Config {
                 "near_stiffness is {near}; it must be within [0, 10]"
             )));
         }
-        positive("wind_relaxation_s", self.wind_relaxation_s)?;
+        let relax = positive("wind_relaxation_s", self.wind_relaxation_s)?;
+        if relax > 1.0e6 {
+            return Err(Error::invalid(format!(
+                "wind_relaxation_s is {relax:?}; it must be within (0, 1e6] s (WIND_DRIVE off for none)"
+            )));
+        }
         if !(1..=10_000).contains(&self.max_solver_iterations) {
             return Err(Error::invalid(format!(
                 "max_solver_iterations is {}; it must be within [1, 10000]",

@@ -171,9 +171,12 @@ impl Domain {
         finite("reference[0]", reference.x)?;
         finite("reference[1]", reference.y)?;
         finite("reference[2]", reference.z)?;
-        let mut out = Force::default();
+        // Summed in double precision; a sum that does not fit a float (huge
+        // areas, speeds or lever arms) is refused rather than returned as inf.
+        let (mut force, mut moment) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
         let mut area = 0.0f64;
         let mut wind_sum = glam::DVec3::ZERO;
+        let mut farthest = (0usize, 0.0f64);
         for (i, p) in probes.iter().enumerate() {
             if !(p.area_m2.is_finite() && p.area_m2 >= 0.0) {
                 return Err(crate::error::Error::invalid(format!(
@@ -197,10 +200,35 @@ impl Domain {
                     * p.drag_coefficient as f64
                     * p.area_m2 as f64
                     * rel.length());
-            out.force += f.as_vec3();
-            out.moment += (p.position - reference).cross(f).as_vec3();
+            let arm = p.position - reference;
+            force += f;
+            moment += arm.cross(f);
+            if arm.length() > farthest.1 {
+                farthest = (i, arm.length());
+            }
             wind_sum += s.wind.as_dvec3() * p.area_m2 as f64;
             area += p.area_m2 as f64;
+        }
+        let mut out = Force {
+            force: force.as_vec3(),
+            moment: moment.as_vec3(),
+            ..Force::default()
+        };
+        if !out.force.is_finite() {
+            return Err(crate::error::Error::invalid(format!(
+                "the force on the probes, {:?} N, is beyond single precision: \
+                 their area_m2 and drag_coefficient, or the velocity relative to the air, are too large",
+                force.to_array()
+            )));
+        }
+        if !out.moment.is_finite() {
+            let (i, arm) = farthest;
+            return Err(crate::error::Error::invalid(format!(
+                "reference[0..3] is {:?}, {arm:.3e} m from probes[{i}]: the moment about it, \
+                 {:?} N·m, is beyond single precision",
+                reference.to_array(),
+                moment.to_array()
+            )));
         }
         if area > 0.0 {
             out.mean_wind = (wind_sum / area).as_vec3();

@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use glam::{DVec3, Vec3};
-use windsph::{Config, Dim, Domain, ErrorKind, Flags, Set, Solver, Source};
+use windsph::{Config, Dim, Domain, ErrorKind, Flags, HeightField, Probe, Set, Solver, Source};
 
 #[test]
 fn invalid_configuration_names_field_and_value() {
@@ -35,6 +35,16 @@ fn invalid_configuration_names_field_and_value() {
             "unknown bits",
         ),
         (Box::new(|c| c.particle_spacing_m = 0.05), "particles"),
+        // Finite, but beyond single precision once converted (the C fuzz
+        // driver found both: the state went non-finite).
+        (
+            Box::new(|c| c.rest_density_kgm3 = 1e300),
+            "rest_density_kgm3 is 1e300",
+        ),
+        (
+            Box::new(|c| c.wind_relaxation_s = 1e300),
+            "wind_relaxation_s is 1e300",
+        ),
     ];
     for (change, expect) in cases {
         let mut cfg = Config::default();
@@ -206,6 +216,49 @@ fn calls_before_terrain_and_bad_arguments() {
     assert!(e.message.contains("x is NaN"), "{}", e.message);
     // Nothing was changed by the refused calls.
     assert_eq!(d.stats().substeps_total, 0);
+}
+
+/// Finite arguments whose results would not be: a grid origin so far out
+/// that its cells lose their precision (the C fuzz driver found the state
+/// going non-finite over one at 1e300 m), and a moment beyond single
+/// precision about a far reference point.
+#[test]
+fn arguments_too_large_to_compute_with_are_refused() {
+    for (x, y, name) in [
+        (1e300, 0.0, "origin_x_m is 1e300"),
+        (0.0, -2e8, "origin_y_m is -200000000.0"),
+    ] {
+        let e = HeightField::new(vec![0.0; 4], 2, 2, 20.0, 20.0, x, y).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(e.message.contains(name), "{}", e.message);
+    }
+    let mut d = still(Dim::Three, 10);
+    d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
+    let probe = |area_m2| Probe {
+        position: DVec3::new(0.0, 0.0, 100.0),
+        area_m2,
+        drag_coefficient: 1.0,
+    };
+    let at = DVec3::new(0.0, 0.0, 100.0);
+    let v = Vec3::new(3e9, 0.0, 0.0);
+    let e = d.force(&[probe(1e20)], v, at).unwrap_err();
+    assert!(
+        e.message.contains("the force on the probes"),
+        "{}",
+        e.message
+    );
+    let e = d
+        .force(&[probe(1.0)], v, DVec3::new(0.0, 1e30, 100.0))
+        .unwrap_err();
+    assert!(
+        e.message.contains("reference[0..3] is") && e.message.contains("from probes[0]"),
+        "{}",
+        e.message
+    );
+    let f = d
+        .force(&[probe(1.0)], Vec3::new(30.0, 0.0, 0.0), at)
+        .unwrap();
+    assert!(f.force.is_finite() && f.moment.is_finite());
 }
 
 #[test]

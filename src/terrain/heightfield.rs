@@ -66,8 +66,16 @@ impl HeightField {
         }
         positive("cell_size_x_m", cell_x)?;
         positive("cell_size_y_m", cell_y)?;
-        finite("origin_x_m", origin_x)?;
-        finite("origin_y_m", origin_y)?;
+        for (name, o) in [("origin_x_m", origin_x), ("origin_y_m", origin_y)] {
+            finite(name, o)?;
+            // As far as a domain's centre may be (`set_center`): beyond it
+            // the grid's coordinates lose the precision of its cells.
+            if o.abs() > 1.0e8 {
+                return Err(Error::invalid(format!(
+                    "{name} is {o:?}; it must be within ±1e8 m"
+                )));
+            }
+        }
         if (cols as f64) * cell_x > 1.0e8 || (rows as f64) * cell_y > 1.0e8 {
             return Err(Error::invalid(format!(
                 "the grid spans {} m x {} m; at most 1e8 m",
