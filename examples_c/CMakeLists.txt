@@ -42,34 +42,28 @@ set(SANITIZE -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-
 
 enable_testing()
 
-add_executable(api_test api_test.c)
-target_compile_options(api_test PRIVATE ${STRICT} ${SANITIZE})
-target_link_options(api_test PRIVATE ${SANITIZE})
+# A C test of the ABI, built strict and under ASan+UBSan; extra arguments
+# are more libraries to link.
+function(windsph_sanitized_test name source)
+  add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE ${STRICT} ${SANITIZE})
+  target_link_options(${name} PRIVATE ${SANITIZE})
+  target_link_libraries(${name} PRIVATE windsph ${ARGN})
+  add_dependencies(${name} windsph_cargo)
+endfunction()
+
+windsph_sanitized_test(api_test api_test.c)
 target_compile_definitions(api_test PRIVATE ${BUNDLED_DEM})
-target_link_libraries(api_test PRIVATE windsph)
-add_dependencies(api_test windsph_cargo)
 add_test(NAME api_test_asan_ubsan COMMAND api_test)
 
-add_executable(determinism_test determinism_test.c)
-target_compile_options(determinism_test PRIVATE ${STRICT} ${SANITIZE})
-target_link_options(determinism_test PRIVATE ${SANITIZE})
-target_link_libraries(determinism_test PRIVATE windsph m)
-add_dependencies(determinism_test windsph_cargo)
+windsph_sanitized_test(determinism_test determinism_test.c m)
 add_test(NAME determinism_c_api COMMAND determinism_test)
 
-add_executable(fuzz_test fuzz_test.c)
-target_compile_options(fuzz_test PRIVATE ${STRICT} ${SANITIZE})
-target_link_options(fuzz_test PRIVATE ${SANITIZE})
-target_link_libraries(fuzz_test PRIVATE windsph m)
-add_dependencies(fuzz_test windsph_cargo)
+windsph_sanitized_test(fuzz_test fuzz_test.c m)
 add_test(NAME fuzz_asan_ubsan COMMAND fuzz_test)
 
 find_package(Threads REQUIRED)
-add_executable(threads_test threads_test.c)
-target_compile_options(threads_test PRIVATE ${STRICT} ${SANITIZE})
-target_link_options(threads_test PRIVATE ${SANITIZE})
-target_link_libraries(threads_test PRIVATE windsph m Threads::Threads)
-add_dependencies(threads_test windsph_cargo)
+windsph_sanitized_test(threads_test threads_test.c m Threads::Threads)
 add_test(NAME threads_asan_ubsan COMMAND threads_test)
 
 # ThreadSanitizer, where the compiler has it: it instruments the C side

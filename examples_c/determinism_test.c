@@ -1,28 +1,17 @@
 /* Determinism through the C API: the same calls give the same air, to the
  * bit, across two runs and between 1 and 2 threads, for each solver. Each
- * run takes at least 500 substeps over a Gaussian ridge (20 m spacing, a
- * 400 m × 400 m × 200 m region, wind 14/6 m/s, a move of the centre
- * halfway); then every sample of a grid through the footprint (wind,
+ * run takes at least 500 substeps over the ridge scene (ridge_scene.h),
+ * with a move of the centre halfway; then every sample of a grid through the footprint (wind,
  * density, source) and the statistics are compared. */
-#include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "windsph.h"
+#include "ridge_scene.h"
 
-#define COLS 201
-#define CELL 20.0
 #define NX 51
 #define NZ 40
 #define SUBSTEPS 500
 
-static void fail(const char *what) {
-  char msg[512];
-  wsph_last_error_message(msg, sizeof msg);
-  fprintf(stderr, "determinism_test: %s (%s)\n", what, msg);
-  exit(1);
-}
+static void fail(const char *what) { ridge_fail("determinism_test", what); }
 
 /* The air after the run, as the C API shows it, and the calls that made it. */
 struct Air {
@@ -35,29 +24,9 @@ struct Air {
  * moving the centre at the first call that reaches SUBSTEPS / 2 (the calls
  * are recorded); otherwise the calls of `ref`. */
 static void run(uint32_t solver, uint32_t threads, const struct Air *ref, struct Air *air) {
-  static float heights[COLS * COLS];
   static double points[NX * NX * NZ * 3];
-  WsphConfig cfg;
-  WsphDomain *d = NULL;
-  const float wind[3] = {14.0f, 6.0f, 0.0f};
+  WsphDomain *d = ridge_domain("determinism_test", solver, threads);
   unsigned i, j, k, n = 0, done = 0;
-  for (j = 0; j < COLS; j++)
-    for (i = 0; i < COLS; i++) {
-      double x = -2000.0 + CELL * i;
-      heights[j * COLS + i] = (float)(150.0 * exp(-(x / 300.0) * (x / 300.0)));
-    }
-  wsph_config_default(&cfg);
-  cfg.particle_spacing_m = 20.0;
-  cfg.half_extent_x_m = 200.0;
-  cfg.half_extent_y_m = 200.0;
-  cfg.height_m = 200.0;
-  cfg.threads = threads;
-  cfg.solver = solver;
-  if (wsph_domain_create(&cfg, &d) != WSPH_OK) fail("create");
-  if (wsph_domain_load_heightmap(d, heights, COLS, COLS, CELL, CELL, -2000.0, -2000.0) != WSPH_OK)
-    fail("load_heightmap");
-  if (wsph_domain_set_center(d, -100.0, 0.0) != WSPH_OK) fail("set_center");
-  if (wsph_domain_set_global_wind(d, wind) != WSPH_OK) fail("set_global_wind");
   memset(&air->stats, 0, sizeof air->stats);
   air->move_at = ref ? ref->move_at : 0;
   while (ref ? done < ref->calls : air->stats.substeps_total < SUBSTEPS) {

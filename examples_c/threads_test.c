@@ -5,21 +5,16 @@
  * same domain). Built twice: under ASan+UBSan, and under ThreadSanitizer
  * where the compiler has it (ctest entries threads_asan_ubsan and
  * threads_tsan). */
-#include <math.h>
 #include <pthread.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-#include "windsph.h"
+#include "ridge_scene.h"
 
 #define THREADS 4
 #define ROUNDS 3
 #define NX 41
 #define NZ 25
 #define POINTS (NX * NX * NZ)
-#define COLS 201
-#define CELL 20.0
 
 static double points[POINTS * 3];
 static WsphSample reference[POINTS];
@@ -36,12 +31,7 @@ struct Job {
   int failed;
 };
 
-static void fail(const char *what) {
-  char msg[512];
-  wsph_last_error_message(msg, sizeof msg);
-  fprintf(stderr, "threads_test: %s (%s)\n", what, msg);
-  exit(1);
-}
+static void fail(const char *what) { ridge_fail("threads_test", what); }
 
 /* Even threads sample point by point, odd ones in one batch; every thread
  * also takes the force on the probes. */
@@ -60,19 +50,11 @@ static void *sample_all(void *arg) {
 }
 
 int main(void) {
-  static float heights[COLS * COLS];
   static struct Job jobs[THREADS];
   pthread_t threads[THREADS];
-  WsphConfig cfg;
-  WsphDomain *d = NULL;
-  const float wind[3] = {14.0f, 6.0f, 0.0f};
+  WsphDomain *d;
   size_t i, j, k, n = 0, in_region = 0;
   int round, t, ok = 1;
-  for (j = 0; j < COLS; j++)
-    for (i = 0; i < COLS; i++) {
-      double x = -2000.0 + CELL * i;
-      heights[j * COLS + i] = (float)(150.0 * exp(-(x / 300.0) * (x / 300.0)));
-    }
   for (k = 0; k < NZ; k++)
     for (j = 0; j < NX; j++)
       for (i = 0; i < NX; i++) {
@@ -81,17 +63,7 @@ int main(void) {
         points[3 * n + 2] = 5.0 + 12.0 * k;
         n++;
       }
-  wsph_config_default(&cfg);
-  cfg.particle_spacing_m = 20.0;
-  cfg.half_extent_x_m = 200.0;
-  cfg.half_extent_y_m = 200.0;
-  cfg.height_m = 200.0;
-  cfg.threads = 2;
-  if (wsph_domain_create(&cfg, &d) != WSPH_OK) fail("create");
-  if (wsph_domain_load_heightmap(d, heights, COLS, COLS, CELL, CELL, -2000.0, -2000.0) != WSPH_OK)
-    fail("load_heightmap");
-  if (wsph_domain_set_center(d, -100.0, 0.0) != WSPH_OK) fail("set_center");
-  if (wsph_domain_set_global_wind(d, wind) != WSPH_OK) fail("set_global_wind");
+  d = ridge_domain("threads_test", WSPH_SOLVER_WCSPH, 2);
   for (round = 0; round < ROUNDS; round++) {
     if (wsph_domain_step(d, 1.0) != WSPH_OK) fail("step");
     for (i = 0; i < POINTS; i++)
