@@ -92,6 +92,10 @@ static WsphDomain *some_domain(void) {
 
 static const double anything[] = {NAN, INFINITY, -INFINITY, 0.0, -0.0, -1.0, 1e-300, 1e300,
                                   -1e9, 1e9, 0.5, 50.0, -120.0, 200.0, 1e6, 3600.0};
+/* The same for float arguments (a double beyond a float's range does not
+ * convert: undefined behaviour in C). */
+static const float anything_f[] = {NAN, INFINITY, -INFINITY, 0.0f, -0.0f, -1.0f, 1e-38f, 3e38f,
+                                   -1e9f, 1e9f, 0.5f, 50.0f, -120.0f, 200.0f, 1e6f, 3600.0f};
 
 int main(void) {
   static float ridge[GRID * GRID], holey[GRID * GRID], flat[4];
@@ -283,11 +287,11 @@ int main(void) {
         probes[i].position[0] = CHANCE(16) ? PICK(anything) : (double)(next() % 400) - 200.0;
         probes[i].position[1] = CHANCE(16) ? PICK(anything) : (double)(next() % 400) - 200.0;
         probes[i].position[2] = CHANCE(16) ? PICK(anything) : (double)(next() % 300);
-        probes[i].area_m2 = CHANCE(16) ? (float)PICK(anything) : 2.0f;
-        probes[i].drag_coefficient = CHANCE(16) ? (float)PICK(anything) : 1.0f;
+        probes[i].area_m2 = CHANCE(16) ? PICK(anything_f) : 2.0f;
+        probes[i].drag_coefficient = CHANCE(16) ? PICK(anything_f) : 1.0f;
       }
       for (i = 0; i < 3; i++) {
-        v[i] = CHANCE(8) ? (float)PICK(anything) : 20.0f;
+        v[i] = CHANCE(8) ? PICK(anything_f) : 20.0f;
         r[i] = CHANCE(8) ? PICK(anything) : 0.0;
       }
       st = wsph_domain_sample_force(some_domain(), CHANCE(8) ? NULL : probes, n, CHANCE(8) ? NULL : v,
