@@ -220,8 +220,8 @@ fn calls_before_terrain_and_bad_arguments() {
 
 /// Finite arguments whose results would not be: a grid origin so far out
 /// that its cells lose their precision (the C fuzz driver found the state
-/// going non-finite over one at 1e300 m), and a moment beyond single
-/// precision about a far reference point.
+/// going non-finite over one at 1e300 m), a grid cell too small to index,
+/// and a moment beyond single precision about a far reference point.
 #[test]
 fn arguments_too_large_to_compute_with_are_refused() {
     for (x, y, name) in [
@@ -232,6 +232,14 @@ fn arguments_too_large_to_compute_with_are_refused() {
         assert_eq!(e.kind, ErrorKind::InvalidArgument);
         assert!(e.message.contains(name), "{}", e.message);
     }
+    // A cell so small that a point's cell index outgrows an integer (the
+    // proptest of the API found 1e-300 overflowing the collision sweep).
+    let e = HeightField::new(vec![0.0; 4], 2, 2, 20.0, 1e-300, 0.0, 0.0).unwrap_err();
+    assert!(
+        e.message.contains("cell_size_y_m is 1e-300"),
+        "{}",
+        e.message
+    );
     let mut d = still(Dim::Three, 10);
     d.set_global_wind(Vec3::new(10.0, 0.0, 0.0)).unwrap();
     let probe = |area_m2| Probe {

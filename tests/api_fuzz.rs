@@ -4,7 +4,8 @@
 //! panics, every error carries a message, whatever a successful call
 //! returns is finite, no step goes `Unstable` on inputs the library
 //! accepted, and the particle count and mass never change. The C side's
-//! counterpart is `examples_c/fuzz_test.c`.
+//! counterpart is `examples_c/fuzz_test.c`. This test found that a grid
+//! cell of 1e-300 m overflowed the collision sweep's cell index.
 
 use proptest::prelude::*;
 use windsph::glam::{DVec3, Vec3};
@@ -240,7 +241,13 @@ fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    // A fixed seed, so that a run is repeatable (change it to explore);
+    // api_fuzz.proptest-regressions replays the failures found so far.
+    #![proptest_config(ProptestConfig {
+        cases: 500,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0f_a1_c0de),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn random_calls_keep_the_contract_wcsph(calls in prop::collection::vec(call(), 1..60)) {

@@ -17,6 +17,9 @@ use glam::DVec3;
 
 /// Most grid points a height field may have (1 GiB of f32).
 pub const MAX_GRID_POINTS: usize = 1 << 28;
+
+/// Smallest grid cell accepted, m.
+pub const MIN_CELL_M: f64 = 1.0e-3;
 /// Heights beyond this magnitude are refused (m).
 pub const MAX_ABS_HEIGHT_M: f32 = 10_000.0;
 
@@ -64,8 +67,16 @@ impl HeightField {
                 heights.len()
             )));
         }
-        positive("cell_size_x_m", cell_x)?;
-        positive("cell_size_y_m", cell_y)?;
+        for (name, cell) in [("cell_size_x_m", cell_x), ("cell_size_y_m", cell_y)] {
+            positive(name, cell)?;
+            // Below a millimetre a point's cell index outgrows an integer
+            // (the proptest of the API found 1e-300 overflowing the sweep).
+            if cell < MIN_CELL_M {
+                return Err(Error::invalid(format!(
+                    "{name} is {cell:?}; it must be at least {MIN_CELL_M} m"
+                )));
+            }
+        }
         for (name, o) in [("origin_x_m", origin_x), ("origin_y_m", origin_y)] {
             finite(name, o)?;
             // As far as a domain's centre may be (`set_center`): beyond it
