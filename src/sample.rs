@@ -203,8 +203,9 @@ impl Domain {
             let arm = p.position - reference;
             force += f;
             moment += arm.cross(f);
-            if arm.length() > farthest.1 {
-                farthest = (i, arm.length());
+            let reach = arm.length();
+            if reach > farthest.1 {
+                farthest = (i, reach);
             }
             wind_sum += s.wind.as_dvec3() * p.area_m2 as f64;
             area += p.area_m2 as f64;

@@ -99,10 +99,6 @@ fn call() -> impl Strategy<Value = Call> {
     ]
 }
 
-fn finite3(v: Vec3) -> bool {
-    v.is_finite()
-}
-
 /// Runs the calls; returns the first broken contract.
 fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
     let mut cfg = Config::default();
@@ -147,7 +143,7 @@ fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
             Call::Step(dt) => d.step(dt),
             Call::Substep(dt) => d.substep(dt).map(|_| ()),
             Call::Sample(x, y, z) => d.sample(DVec3::new(x, y, z)).map(|s| {
-                if !(finite3(s.wind) && s.density.is_finite()) {
+                if !(s.wind.is_finite() && s.density.is_finite()) {
                     panic!("{}", at(&format!("a non-finite sample {s:?}")));
                 }
             }),
@@ -159,7 +155,7 @@ fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
                 d.sample_batch(&points).map(|samples| {
                     assert_eq!(samples.len(), points.len(), "{}", at("batch length"));
                     for s in samples {
-                        if !(finite3(s.wind) && s.density.is_finite()) {
+                        if !(s.wind.is_finite() && s.density.is_finite()) {
                             panic!("{}", at(&format!("a non-finite batch sample {s:?}")));
                         }
                     }
@@ -188,7 +184,7 @@ fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
                     DVec3::new(0.0, reference, 120.0),
                 )
                 .map(|f| {
-                    if !(finite3(f.force) && finite3(f.moment) && finite3(f.mean_wind)) {
+                    if !(f.force.is_finite() && f.moment.is_finite() && f.mean_wind.is_finite()) {
                         panic!("{}", at(&format!("a non-finite force {f:?}")));
                     }
                 })

@@ -121,11 +121,8 @@ mod tests {
             );
             let mut in_region = 0;
             for (s, p) in samples.iter().zip(points.chunks(3)) {
-                let values = s.wind_mps.iter().chain([&s.density_kgm3]);
-                assert!(
-                    values.clone().all(|v| v.is_finite()),
-                    "sample at {p:?}: {s:?}"
-                );
+                let mut values = s.wind_mps.iter().chain([&s.density_kgm3]);
+                assert!(values.all(|v| v.is_finite()), "sample at {p:?}: {s:?}");
                 if s.source == WSPH_SOURCE_SPH {
                     in_region += 1;
                     for (got, want) in s.wind_mps.iter().zip(wind) {
