@@ -241,7 +241,7 @@ proptest! {
     // api_fuzz.proptest-regressions replays the failures found so far.
     #![proptest_config(ProptestConfig {
         cases: 500,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0f_a1_c0de),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0fa1_c0de),
         ..ProptestConfig::default()
     })]
 
