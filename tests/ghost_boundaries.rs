@@ -80,6 +80,59 @@ fn ghosts_cover_the_footprint_and_follow_the_terrain_when_moved() {
 
 /// On flat ground the ghosts fill the kernel: the bottom layer's density
 /// equals the interior's within 1% (without ghosts it is ~30% lower).
+/// Under a sharp convex edge the normal of one face passes under the other
+/// and out of the ground again; ghosts laid there sat close under the far
+/// face, or in the fluid above it, and pushed it away (still air over 60°
+/// ridges reached 188 m/s in 60 substeps). Every ghost must lie at least its
+/// own depth below the ground straight above it, as on a plane.
+#[test]
+fn ghosts_stay_their_depth_below_sharp_edges() {
+    let ridges = |deg: f64| {
+        let rise = deg.to_radians().tan();
+        let period = 300.0 / rise;
+        move |x: f64, _: f64| {
+            let s = x.rem_euclid(period);
+            rise * s.min(period - s)
+        }
+    };
+    for (name, f) in [
+        (
+            "60° ridges",
+            Box::new(ridges(60.0)) as Box<dyn Fn(f64, f64) -> f64>,
+        ),
+        ("85° ridges", Box::new(ridges(85.0))),
+    ] {
+        let mut cfg = Config::default();
+        cfg.half_extent_x_m = 120.0;
+        cfg.half_extent_y_m = 120.0;
+        cfg.height_m = 120.0;
+        let mut d = Domain::new(cfg).unwrap();
+        d.load_heightmap(HeightField::from_fn(161, 161, 5.0, -400.0, -400.0, f).unwrap())
+            .unwrap();
+        d.set_center(0.0, 0.0).unwrap();
+        d.set_global_wind(Vec3::ZERO).unwrap();
+        let g = d.ghosts().unwrap();
+        let t = d.terrain().unwrap();
+        let mut edges = 0;
+        for i in 0..g.pos.len() {
+            let w = g.world(i);
+            let depth = (g.foot[i] - g.pos[i]).dot(g.normal[i]) as f64;
+            let below = t.height(w.x, w.y) - w.z;
+            // f32 positions: a few ulps of the height.
+            assert!(
+                below >= 0.999 * depth - 1e-4 * w.z.abs().max(1.0),
+                "{name}: ghost {i} at {w} is {below:.2} m under the ground, its depth {depth:.2} m"
+            );
+            edges += usize::from(below < 1.2 * depth);
+        }
+        assert!(edges > 0, "{name}: no ghost near an edge was checked");
+        println!(
+            "{name}: {} ghosts, {edges} within 1.2 depths of the ground above",
+            g.pos.len()
+        );
+    }
+}
+
 #[test]
 fn ground_particles_have_a_filled_kernel() {
     for dim in [Dim::Two, Dim::Three] {

@@ -13,9 +13,14 @@
 //! and the gaps between them cause friction. Here each ghost is laid along the
 //! terrain normal from its foot point, and a column whose slope would stretch
 //! the spacing along the surface beyond ~1.15 Δ is split into s × s
-//! sub-columns (s along x only in 2D). Each ghost's mass is the particle mass
-//! times the volume it stands for relative to a lattice cell, 1/(s^(d−1)·n_z),
-//! so density sums stay right on any slope.
+//! sub-columns (s along x only in 2D). The fluid's columns stand vertically,
+//! so across a slope its layers are n_z·Δ apart; the ghost layers continue
+//! them at that spacing (at least Δ/2). Each ghost's mass is the particle
+//! mass times the volume it stands for relative to a lattice cell,
+//! max(n_z, ½)/(s^(d−1)·n_z), so density sums stay right on any slope. Under
+//! a sharp convex edge one face's normal passes close under the other face,
+//! or out of the ground: no ghost is laid less than its own depth below the
+//! ground straight above it.
 //!
 //! Each substep a ghost takes its properties from its interpolation point,
 //! its mirror image across the surface inside the fluid (Shepard interpolation
@@ -178,16 +183,38 @@ impl Ghosts {
                         };
                         let n = surface_normal(terrain, fx, fy, two_d);
                         let f = glam::DVec3::new(fx, fy, terrain.height(fx, fy));
-                        let (offset, weight) = match spec.layout {
-                            GhostLayout::Normal => (n, 1.0 / ((s * sy) as f64 * n.z)),
-                            GhostLayout::Vertical => (glam::DVec3::Z, 1.0),
+                        // The fluid's columns stand vertically, so over a
+                        // slope its layers parallel to the ground are Δ·n_z
+                        // apart: the normal layout's layers continue them at
+                        // that spacing (at least Δ/2, which bounds the count
+                        // on walls), down to one support radius, each ghost
+                        // standing for its share of the volume.
+                        let (offset, step, column_layers, weight) = match spec.layout {
+                            GhostLayout::Normal => {
+                                let step = n.z.max(0.5);
+                                (
+                                    n,
+                                    step,
+                                    (h / (dx * step) + 0.5).ceil() as usize,
+                                    step / ((s * sy) as f64 * n.z),
+                                )
+                            }
+                            GhostLayout::Vertical => (glam::DVec3::Z, 1.0, layers, 1.0),
                         };
-                        for k in 0..layers {
+                        for k in 0..column_layers {
                             // In a compressed column the ghosts continue the
                             // fluid's hydrostatic spacing below the ground.
                             let depth = (k as f64 + 0.5) * dx;
                             let depth = -params.height(-depth as f32, region.column_top()) as f64;
-                            let g = f - offset * depth;
+                            let along = depth * step;
+                            let g = f - offset * along;
+                            // Near a steep convex edge the normal passes close
+                            // under the far face, or leaves the ground: a ghost
+                            // there would crowd the fluid on that face. On a
+                            // plane a ghost is along/n_z under the ground.
+                            if terrain.height(g.x, g.y) - g.z < 0.999 * along {
+                                continue;
+                            }
                             let m = g + n * (2.0 * (f - g).dot(n));
                             let local = |p: glam::DVec3| {
                                 Vec3::new(
