@@ -1,0 +1,192 @@
+//! The long run: 10⁵ WCSPH substeps on `pine` (some 3300 s of flow, about 80
+//! minutes on two cores). Behind `#[ignore]`:
+//!
+//! ```text
+//! cargo test --release --test long_run -- --ignored --nocapture
+//! ```
+//!
+//! `WINDSPH_LONG_RUN_SUBSTEPS` runs a shorter one (at least 13 000 substeps:
+//! the spin-up and three windows).
+//!
+//! It holds the mass and the particle count exactly, keeps the mean density
+//! from drifting by more than 0.1% of rest once the flow has spun up, and
+//! keeps the fastest particle from growing. Figures: docs/long-run.md; the
+//! whole series goes to `target/long-run.tsv`.
+
+mod common;
+
+use common::*;
+use std::io::Write;
+use windsph::Config;
+
+const SUBSTEPS: usize = 100_000;
+/// Substeps per window of the series.
+const WINDOW: usize = 1_000;
+/// Windows taken by the spin-up (10⁴ substeps, some 330 s: the 12 m/s wind
+/// crosses the 1500 m region more than twice), left out of the trends.
+const SPIN_UP: usize = 10;
+/// Statistics are read every this many substeps.
+const EVERY: usize = 100;
+
+#[derive(Clone, Copy, Default)]
+struct Window {
+    sim_time: f64,
+    mean_density: f64,
+    min_density: f64,
+    max_density: f64,
+    peak_speed: f64,
+}
+
+/// Least-squares slope of `y` against its index, and the slope's standard
+/// error.
+fn slope(y: &[f64]) -> (f64, f64) {
+    let n = y.len() as f64;
+    let xm = (n - 1.0) / 2.0;
+    let ym = y.iter().sum::<f64>() / n;
+    let sxx: f64 = (0..y.len()).map(|i| (i as f64 - xm).powi(2)).sum();
+    let sxy: f64 = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 - xm) * (v - ym))
+        .sum();
+    let b = sxy / sxx;
+    let a = ym - b * xm;
+    let res: f64 = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v - a - b * i as f64).powi(2))
+        .sum();
+    (b, (res / (n - 2.0) / sxx).sqrt())
+}
+
+#[test]
+#[ignore = "about 80 minutes: cargo test --release --test long_run -- --ignored --nocapture"]
+fn pine_holds_mass_density_and_speed_over_100000_substeps() {
+    let mut cfg = Config::default();
+    cfg.height_m = 300.0;
+    cfg.max_wind_mps = 15.0;
+    let (mut d, _, _) = pine(cfg);
+    let start = d.stats();
+    let rest = d.config().rest_density_kgm3;
+    let particles = start.sph_particles + start.inflow_particles + start.lid_particles;
+    let clock = std::time::Instant::now();
+    let substeps = std::env::var("WINDSPH_LONG_RUN_SUBSTEPS")
+        .map_or(SUBSTEPS, |s| s.parse().expect("WINDSPH_LONG_RUN_SUBSTEPS"));
+    assert!(substeps >= (SPIN_UP + 3) * WINDOW, "{substeps} substeps");
+    // Written as the run goes, so that a run cut short still leaves its series.
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/target/long-run.tsv");
+    let mut out = std::fs::File::create(path).unwrap();
+    writeln!(
+        out,
+        "substeps\tsim_time_s\tmean_density\tmin_density\tmax_density\tpeak_speed_mps"
+    )
+    .unwrap();
+
+    let mut windows = Vec::with_capacity(substeps / WINDOW);
+    let mut w = Window {
+        min_density: f64::MAX,
+        ..Window::default()
+    };
+    for k in 1..=substeps {
+        d.substep(1.0).unwrap();
+        if k % EVERY != 0 {
+            continue;
+        }
+        let s = d.stats();
+        assert_eq!(s.total_mass_kg, start.total_mass_kg, "mass at substep {k}");
+        assert_eq!(
+            s.sph_particles + s.inflow_particles + s.lid_particles,
+            particles,
+            "particle count at substep {k}"
+        );
+        assert!(
+            s.density_mean.is_finite() && s.max_speed_mps.is_finite(),
+            "non-finite statistics at substep {k}"
+        );
+        w.mean_density += s.density_mean / (WINDOW / EVERY) as f64;
+        w.min_density = w.min_density.min(s.density_min);
+        w.max_density = w.max_density.max(s.density_max);
+        w.peak_speed = w.peak_speed.max(s.max_speed_mps);
+        if k % WINDOW == 0 {
+            w.sim_time = s.sim_time_s;
+            writeln!(
+                out,
+                "{k}\t{:.3}\t{:.7}\t{:.7}\t{:.7}\t{:.4}",
+                w.sim_time, w.mean_density, w.min_density, w.max_density, w.peak_speed
+            )
+            .unwrap();
+            out.flush().unwrap();
+            windows.push(w);
+            w = Window {
+                min_density: f64::MAX,
+                ..Window::default()
+            };
+            if k % (10 * WINDOW) == 0 {
+                eprintln!(
+                    "substep {k}: t = {:.0} s, {:.0} s wall",
+                    s.sim_time_s,
+                    clock.elapsed().as_secs_f64()
+                );
+            }
+        }
+    }
+    assert!(min_clearance(&d) >= 0.0, "a particle is below the terrain");
+
+    println!("| substeps | sim time (s) | mean density (kg/m³) | density range | fastest (m/s) |");
+    println!("|---|---|---|---|---|");
+    println!(
+        "| 0 | 0 | {:.5} | {:.4}–{:.4} | {:.2} |",
+        start.density_mean, start.density_min, start.density_max, start.max_speed_mps
+    );
+    for (i, w) in windows
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| (i + 1) % 10 == 0)
+    {
+        println!(
+            "| {} | {:.0} | {:.5} | {:.4}–{:.4} | {:.2} |",
+            (i + 1) * WINDOW,
+            w.sim_time,
+            w.mean_density,
+            w.min_density,
+            w.max_density,
+            w.peak_speed
+        );
+    }
+
+    let settled = &windows[SPIN_UP - 1..];
+    let reference = settled[0].mean_density;
+    let drift = settled
+        .iter()
+        .map(|w| (w.mean_density - reference).abs() / rest)
+        .fold(0.0, f64::max);
+    let from_start = (windows.last().unwrap().mean_density - start.density_mean) / rest;
+    let peaks: Vec<f64> = settled.iter().map(|w| w.peak_speed).collect();
+    let (b, se) = slope(&peaks);
+    let mean_peak = peaks.iter().sum::<f64>() / peaks.len() as f64;
+    println!(
+        "mean density: largest drift after the spin-up {:.4}% of rest, end against the start {:+.4}%",
+        100.0 * drift,
+        100.0 * from_start
+    );
+    println!(
+        "fastest particle per window after the spin-up: mean {mean_peak:.2} m/s, trend {:+.4} ± {:.4} m/s over the run ({} windows of {WINDOW} substeps); {:.0} s wall",
+        b * (peaks.len() - 1) as f64,
+        se * (peaks.len() - 1) as f64,
+        peaks.len(),
+        clock.elapsed().as_secs_f64()
+    );
+    assert!(
+        drift < 1e-3,
+        "the mean density drifted {:.4}%",
+        100.0 * drift
+    );
+    // Growth is a trend the window-to-window scatter cannot explain: a slope
+    // three standard errors above zero.
+    assert!(
+        b < 3.0 * se,
+        "the fastest particle grows by {:.3} m/s per window (standard error {se:.3})",
+        b
+    );
+    assert!(mean_peak < 3.0 * 12.0, "fastest particle {mean_peak} m/s");
+}
