@@ -287,7 +287,7 @@ impl Sim {
                 let freeze = |pos: &mut Vec3, vel: &mut Vec3, agl: f32| {
                     let p = Vec2::new(pos.x, pos.y);
                     let height = params.height(agl, top);
-                    pos.z = ground(p) + height;
+                    pos.z = frozen_z(terrain, anchor, p, ground(p), height, top, region.dx);
                     let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
                     *vel = frozen_velocity(wind * params.wind_factor(height), grad);
                 };
@@ -345,6 +345,30 @@ impl Domain {
 /// The error of a call that needs terrain before any was loaded.
 fn no_terrain() -> Error {
     Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded")
+}
+
+/// Height of a frozen particle `height` above the (bilinear) ground `ground`
+/// at local `p`; below the column top, never under the solid surface (the
+/// higher of the bilinear and triangulated ones, which SPH particles keep
+/// above by 0.002 Δ): an SPH particle that leaves the region close to the
+/// ground keeps that small height, and over a twisted cell the triangulated
+/// surface lies above the bilinear one.
+#[inline]
+pub(crate) fn frozen_z(
+    terrain: &HeightField,
+    anchor: DVec2,
+    p: Vec2,
+    ground: f32,
+    height: f32,
+    top: f32,
+    dx: f32,
+) -> f32 {
+    let z = ground + height;
+    if height >= top {
+        return z;
+    }
+    let solid = terrain.solid_height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
+    z.max(solid + 0.002 * dx)
 }
 
 /// Density of a frozen (ring or lid) particle at `agl` below a column top

@@ -7,7 +7,7 @@
 //! terrain {flat, 30° slopes, 60° slopes, an 85° cliff 200 m high, rough
 //! noise} × spacing {5, 20, 50 m} × motion {static, circling at 60 m/s,
 //! circling at 250 m/s, a 2 km jump} × frame {1/240, 1/30, 1 s}: 1080 scenes.
-//! CI runs [`sampled`] (38 scenes); the whole matrix:
+//! CI runs [`sampled`] (39 scenes); the whole matrix:
 //!
 //! ```text
 //! cargo test --release --test extremes -- --ignored --nocapture
@@ -128,7 +128,7 @@ fn matrix() -> Vec<Scene> {
     out
 }
 
-/// CI's subset, 38 scenes: every wind with every terrain (30 scenes), the
+/// CI's subset, 39 scenes: every wind with every terrain (30 scenes), the
 /// spacing, motion and frame rotating through their values so that each of
 /// their values meets every wind and every terrain, and every spacing meets
 /// every motion and every frame (10 of the 12 motion–frame pairs); then the strongest wind
@@ -148,6 +148,16 @@ fn sampled() -> Vec<Scene> {
             });
         }
     }
+    // Over rough ground at 250 m/s a ring particle that had left the region
+    // near the ground was laid on the bilinear surface, under the
+    // triangulated one (0.01–0.14 m, found by the whole matrix).
+    out.push(Scene {
+        wind: WINDS[4],
+        terrain: Terrain::Rough,
+        spacing: 5.0,
+        motion: Motion::Circle(250.0),
+        dt: 1.0 / 30.0,
+    });
     for terrain in [Terrain::Cliff, Terrain::Flat] {
         for (motion, dt) in [
             (Motion::Circle(250.0), 1.0),

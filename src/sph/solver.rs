@@ -579,7 +579,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
     let step = Vec2::new(wind.x, wind.y) * dt;
     sim.travel += step.as_dvec2();
     sim.wind_travel += step.as_dvec2();
-    let (params, top) = (sim.params, sim.region.column_top());
+    let (params, top, dx) = (sim.params, sim.region.column_top(), sim.region.dx);
     let f = &mut sim.fluid;
     let (set, agl) = (&f.set, &f.agl);
     (&mut f.pos, &mut f.vel)
@@ -594,7 +594,8 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
             let factor = params.wind_factor(height);
             let p = Vec2::new(x.x, x.y) + step * factor;
             let ground = terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-            *x = Vec3::new(p.x, p.y, ground + height);
+            let z = crate::domain::frozen_z(terrain, anchor, p, ground, height, top, dx);
+            *x = Vec3::new(p.x, p.y, z);
             let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
             *v = frozen_velocity(wind * factor, grad);
             x.is_finite()
