@@ -1,5 +1,5 @@
-//! The long run: 10⁵ WCSPH substeps on `pine` (some 3300 s of flow, about 80
-//! minutes on two cores). Behind `#[ignore]`:
+//! The long run: 10⁵ WCSPH substeps on `pine` (some 3300 s of flow, about 2.6
+//! hours on two cores at 95 ms a developed substep). Behind `#[ignore]`:
 //!
 //! ```text
 //! cargo test --release --test long_run -- --ignored --nocapture
@@ -60,7 +60,7 @@ fn slope(y: &[f64]) -> (f64, f64) {
 }
 
 #[test]
-#[ignore = "about 80 minutes: cargo test --release --test long_run -- --ignored --nocapture"]
+#[ignore = "about 2.6 hours: cargo test --release --test long_run -- --ignored --nocapture"]
 fn pine_holds_mass_density_and_speed_over_100000_substeps() {
     let mut cfg = Config::default();
     cfg.height_m = 300.0;
