@@ -367,8 +367,9 @@ pub(crate) fn frozen_z(
     if height >= top {
         return z;
     }
-    let solid = terrain.solid_height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-    z.max(solid + 0.002 * dx)
+    // `HeightField::solid_height`, the bilinear height already at hand.
+    let tri = terrain.tri_height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
+    z.max(ground.max(tri) + 0.002 * dx)
 }
 
 /// Density of a frozen (ring or lid) particle at `agl` below a column top
