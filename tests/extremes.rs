@@ -220,18 +220,18 @@ fn height(terrain: Terrain, x: f64, y: f64) -> f64 {
 /// The terrain's height field: 5 m cells over ±1700 m, room for the circles,
 /// the jump and the largest domain.
 fn heightfield(terrain: Terrain) -> HeightField {
-    static CACHE: OnceLock<Mutex<Vec<(usize, HeightField)>>> = OnceLock::new();
-    let key = TERRAINS.iter().position(|&t| t == terrain).unwrap();
-    let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
-    if let Some((_, hf)) = cache.lock().unwrap().iter().find(|(k, _)| *k == key) {
-        return hf.clone();
-    }
-    let hf = HeightField::from_fn(681, 681, 5.0, -1700.0, -1700.0, |x, y| {
-        height(terrain, x, y)
-    })
-    .unwrap();
-    cache.lock().unwrap().push((key, hf.clone()));
-    hf
+    // Built once for all scenes and threads, in the order of TERRAINS.
+    static ALL: OnceLock<Vec<HeightField>> = OnceLock::new();
+    let all = ALL.get_or_init(|| {
+        TERRAINS
+            .iter()
+            .map(|&t| {
+                HeightField::from_fn(681, 681, 5.0, -1700.0, -1700.0, |x, y| height(t, x, y))
+                    .unwrap()
+            })
+            .collect()
+    });
+    all[TERRAINS.iter().position(|&t| t == terrain).unwrap()].clone()
 }
 
 /// The centre before call `k` (the caller's clock at its start is k·dt).
