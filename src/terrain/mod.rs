@@ -5,10 +5,12 @@
 
 mod collide;
 pub mod dem;
+mod envelope;
 pub mod geo;
 mod heightfield;
 
 pub use collide::Hit;
 pub use dem::{Dem, Placement};
+pub use envelope::{MAX_FLUID_SLOPE, ROUNDING_SPACINGS};
 pub use geo::GeoOrigin;
 pub use heightfield::{HeightField, MAX_ABS_HEIGHT_M, MAX_GRID_POINTS};
