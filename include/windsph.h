@@ -46,6 +46,12 @@
 // κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
 #define WSPH_FLAG_BOUNDARY_LAYER (1 << 4)
 
+// `WsphConfig.flags`: the fluid stands on the terrain as loaded. Without it
+// (default) it stands on an envelope of the terrain, never below it, at most
+// 26.6° steep and rounded over 3 particle spacings; samples read a height
+// above the terrain as that height above the envelope.
+#define WSPH_FLAG_EXACT_TERRAIN (1 << 5)
+
 // `WsphConfig.ghost_layout`: along the terrain normal (default).
 #define WSPH_GHOSTS_NORMAL 0
 

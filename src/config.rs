@@ -104,8 +104,14 @@ impl Flags {
     /// stress, and an eddy viscosity κ u* (z + z0) carries it up (see
     /// docs/physics.md). Free-slip walls only.
     pub const BOUNDARY_LAYER: Flags = Flags(1 << 4);
+    /// The fluid stands on the terrain as loaded instead of its envelope
+    /// ([`crate::HeightField::upper_envelope`], [`crate::Domain::fluid_ground`]):
+    /// for studies of exact shapes. Slopes steeper than
+    /// [`crate::terrain::MAX_FLUID_SLOPE`] and kinks sharper than the
+    /// spacing then disturb the flow (docs/robustness.md).
+    pub const EXACT_TERRAIN: Flags = Flags(1 << 5);
     /// Every flag this library knows.
-    pub const ALL: Flags = Flags(0b1_1111);
+    pub const ALL: Flags = Flags(0b11_1111);
     pub const DEFAULT: Flags = Flags(Self::NEAR_DENSITY.0 | Self::WIND_DRIVE.0 | Self::VISCOSITY.0);
 
     pub fn contains(self, other: Flags) -> bool {

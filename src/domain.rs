@@ -47,7 +47,13 @@ pub struct Stats {
 /// The simulation state once terrain exists.
 #[derive(Debug)]
 pub(crate) struct Sim {
+    /// The terrain as loaded: what [`Domain::terrain_height`] reports.
     pub terrain: HeightField,
+    /// The ground the fluid stands on: the terrain's upper envelope with its
+    /// slope limited and its kinks rounded to what the lattice follows
+    /// ([`HeightField::upper_envelope`]). Ghosts, columns, collisions and
+    /// samples use it; it is never below the terrain.
+    pub ground: HeightField,
     pub params: Params,
     pub region: Region,
     pub fluid: Fluid,
@@ -128,11 +134,11 @@ impl Sim {
         for (n, (xy, agl, set)) in lattice.into_iter().enumerate() {
             let p = xy + c;
             let z = self
-                .terrain
+                .ground
                 .height(self.anchor.x + p.x as f64, self.anchor.y + p.y as f64)
                 as f32;
             let grad =
-                ghost::terrain_gradient(&self.terrain, self.anchor, p, self.region.dim == Dim::Two);
+                ghost::terrain_gradient(&self.ground, self.anchor, p, self.region.dim == Dim::Two);
             let height = self.params.height(agl, self.region.column_top());
             f.pos.push(Vec3::new(p.x, p.y, z + height));
             let wind = self.wind * self.params.wind_factor(height);
@@ -199,7 +205,7 @@ impl Sim {
             center: self.center,
         };
         self.ghosts
-            .lay(&self.terrain, &self.region, &self.params, spec);
+            .lay(&self.ground, &self.region, &self.params, spec);
     }
 
     /// Moves the centre; particles change set and wrap as when the flow moves
@@ -246,7 +252,7 @@ impl Sim {
         let two_d = self.two_d();
         let region = self.region;
         let wind = self.wind;
-        let (terrain, anchor, params) = (&self.terrain, self.anchor, self.params);
+        let (terrain, anchor, params) = (&self.ground, self.anchor, self.params);
         let (travel, drift) = (self.travel, self.wind_travel);
         let phase = region.phase(travel);
         let top = region.column_top();
@@ -556,8 +562,17 @@ impl Domain {
         params.set_wind_speed(self.wind.truncate().length());
         let (cx, cy) = terrain.center();
         let center = DVec2::new(cx, cy);
+        let ground = if self.cfg.flags.contains(crate::config::Flags::EXACT_TERRAIN) {
+            terrain.clone()
+        } else {
+            terrain.upper_envelope(
+                crate::terrain::MAX_FLUID_SLOPE,
+                crate::terrain::ROUNDING_SPACINGS * self.cfg.particle_spacing_m,
+            )
+        };
         let mut sim = Sim {
             terrain,
+            ground,
             params,
             region,
             fluid: Fluid::default(),
@@ -582,8 +597,19 @@ impl Domain {
         self.substeps_total = 0;
     }
 
+    /// The terrain as loaded.
     pub fn terrain(&self) -> Option<&HeightField> {
         self.sim.as_ref().map(|s| &s.terrain)
+    }
+
+    /// The ground the fluid stands on: the terrain's upper envelope, at most
+    /// [`crate::terrain::MAX_FLUID_SLOPE`] steep and rounded over
+    /// [`crate::terrain::ROUNDING_SPACINGS`] particle spacings (see
+    /// [`HeightField::upper_envelope`]). Never below the terrain; equal to it
+    /// on flat ground. Samples read a point some height above the terrain
+    /// at that height above this ground.
+    pub fn fluid_ground(&self) -> Option<&HeightField> {
+        self.sim.as_ref().map(|s| &s.ground)
     }
 
     pub(crate) fn sim(&self) -> Result<&Sim> {
@@ -636,7 +662,7 @@ impl Domain {
             // is bound by the flow speed).
             sim.next_dt = sim.next_dt.min(sim.params.courant_dt(wind.length() as f64));
             let two_d = sim.two_d();
-            let (terrain, anchor, params) = (&sim.terrain, sim.anchor, sim.params);
+            let (terrain, anchor, params) = (&sim.ground, sim.anchor, sim.params);
             let top = sim.region.column_top();
             let f = &mut sim.fluid;
             for i in 0..f.len() {
@@ -899,7 +925,7 @@ impl Domain {
                 p.y += dy;
             }
             let g = sim
-                .terrain
+                .ground
                 .solid_height(sim.anchor.x + p.x as f64, sim.anchor.y + p.y as f64)
                 as f32;
             p.z = (p.z + dz).max(g + 0.01 * sim.region.dx);

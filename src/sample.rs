@@ -3,6 +3,11 @@
 //! kernel over every fluid particle (SPH, ring, lid) within the support, with
 //! where the value came from. The particles' masses are equal and their
 //! volumes m/ρ_j differ by well under 1%, so the weights leave them out.
+//!
+//! The fluid stands on [`Domain::fluid_ground`], an envelope of the terrain
+//! that is never below it; a point some height above the terrain is read at
+//! that height above the fluid's ground, so that the air next to a steep
+//! face is the fluid's air next to its ground.
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
@@ -77,11 +82,16 @@ impl Domain {
         finite("position[2]", point.z)?;
         let sim = self.sim()?;
         let y = if sim.two_d() { sim.anchor.y } else { point.y };
-        let local = sim.to_local(point);
         let ground = sim.terrain.height(point.x, y);
+        let agl = point.z - ground;
+        // The fluid stands on its own ground, an envelope of the terrain
+        // (`Domain::fluid_ground`), in columns that follow it: a point this
+        // high above the terrain is read as high above the fluid's ground.
+        let fluid_z = sim.ground.height(point.x, y) + agl;
+        let local = sim.to_local(DVec3::new(point.x, point.y, fluid_z));
         let rho0 = sim.params.rho0;
         // With the boundary layer, the global wind's profile at this height.
-        let factor = sim.params.wind_factor((point.z - ground) as f32);
+        let factor = sim.params.wind_factor(agl as f32);
         let w = sim.wind;
         let global = Sample {
             wind: Vec3::new(w.x * factor, w.y * factor, w.z),
@@ -100,7 +110,7 @@ impl Domain {
         let rel = Vec2::new(local.x, local.y) - sim.center_local();
         let top = sim.region.column_top();
         let top = sim.params.height(top, top) as f64;
-        if !sim.region.in_footprint(rel) || point.z - ground > top {
+        if !sim.region.in_footprint(rel) || agl > top {
             return Ok(global);
         }
         let f = &sim.fluid;

@@ -504,12 +504,22 @@ fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
     assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
-/// CI: every check on every sampled scene, except the density and speed
-/// bounds away from flat ground, which the library does not hold yet
-/// (docs/robustness.md): those scenes are listed, not failed.
+/// CI: every check on every sampled scene, the density and speed bounds
+/// included, except those bounds in the one sampled scene that does not hold
+/// them yet (docs/robustness.md): light wind over rough ground at 5 m,
+/// circling at 60 m/s in whole-second frames, where a particle reaches 5.8 m/s
+/// against 3 m/s. It is listed, not failed.
 #[test]
 fn sampled_scenes_hold_at_the_extremes() {
-    run_all(&sampled(), |s| s.terrain == Terrain::Flat);
+    let not_yet = |s: &Scene| {
+        s.wind == WINDS[1]
+            && s.terrain == Terrain::Rough
+            && s.spacing == 5.0
+            && s.motion == Motion::Circle(60.0)
+            && s.dt == 1.0
+    };
+    assert_eq!(sampled().iter().filter(|s| not_yet(s)).count(), 1);
+    run_all(&sampled(), |s| !not_yet(s));
 }
 
 #[test]

@@ -12,10 +12,11 @@ use windsph::{Config, Dim, Domain, Flags, GhostLayout, HeightField, Set, Solver,
 
 /// Every probe point of the footprint (spacing Δ/2) has ghosts in its column
 /// whose top layer is within one spacing below the surface and whose bottom
-/// layer is at least one support radius deep; every ghost is below the terrain.
+/// layer is at least one support radius deep; every ghost is below the ground
+/// the fluid stands on (`Domain::fluid_ground`, which the ghosts follow).
 fn assert_ghosts_cover(d: &Domain) {
     let g = d.ghosts().unwrap();
-    let t = d.terrain().unwrap();
+    let t = d.fluid_ground().unwrap();
     let cfg = d.config();
     let dx = cfg.particle_spacing_m;
     let h = cfg.support_radius();
@@ -106,6 +107,8 @@ fn ghosts_stay_their_depth_below_sharp_edges() {
         cfg.half_extent_x_m = 120.0;
         cfg.half_extent_y_m = 120.0;
         cfg.height_m = 120.0;
+        // The ghost layout on the shapes themselves, not on their envelope.
+        cfg.flags = cfg.flags.with(Flags::EXACT_TERRAIN, true);
         let mut d = Domain::new(cfg).unwrap();
         d.load_heightmap(HeightField::from_fn(161, 161, 5.0, -400.0, -400.0, f).unwrap())
             .unwrap();
@@ -196,7 +199,10 @@ fn slope_loss(solver: Solver, layout: GhostLayout, degrees: f64) -> (f64, f64) {
     cfg.half_extent_y_m = 150.0;
     cfg.height_m = 60.0;
     cfg.max_wind_mps = u as f64;
-    cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
+    // The slope itself: its envelope would be at most 26.6° steep.
+    cfg.flags = Flags::DEFAULT
+        .with(Flags::WIND_DRIVE, false)
+        .with(Flags::EXACT_TERRAIN, true);
     cfg.ghost_layout = layout;
     cfg.solver = solver;
     let mut d = Domain::new(cfg).unwrap();

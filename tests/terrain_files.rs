@@ -484,14 +484,13 @@ fn a_whole_srtm_tile_prepares_only_the_neighbourhood() {
         after < 320.0 && (after - before).abs() < 25.0,
         "{before} -> {after}"
     );
-    // Each ghost's foot is on the new neighbourhood's surface, and the ghost
-    // below it.
+    // Each ghost's foot is on the new neighbourhood's surface (the ground the
+    // fluid stands on), and the ghost below it.
     let g = big.ghosts().unwrap();
+    let fluid_ground = big.fluid_ground().unwrap();
     for i in 0..g.pos.len() {
         let (p, foot) = (g.world(i), g.foot[i]);
-        let ground = big
-            .terrain_height(g.anchor.x + foot.x as f64, g.anchor.y + foot.y as f64)
-            .unwrap();
+        let ground = fluid_ground.height(g.anchor.x + foot.x as f64, g.anchor.y + foot.y as f64);
         assert!(
             (foot.z as f64 - ground).abs() < 0.05,
             "ghost {i}: foot {} on ground {ground}",

@@ -193,7 +193,8 @@ fn simulate(r: &Run, threads: u32) -> Result<Outcome, String> {
     cfg.half_extent_x_m = r.extent_a * A;
     cfg.height_m = 10.0 * A;
     cfg.max_wind_mps = r.max_wind;
-    cfg.flags = r.flags;
+    // Potential flow is known for the semicircle itself, not its envelope.
+    cfg.flags = r.flags.with(Flags::EXACT_TERRAIN, true);
     cfg.threads = threads;
     let hf = HeightField::from_fn(8001, 2, 1.0, -4000.0, -1.0, |x, _| {
         (A * A - x * x).max(0.0).sqrt()

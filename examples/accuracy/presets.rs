@@ -10,7 +10,7 @@
 
 use std::time::Instant;
 use windsph::glam::{DVec3, Vec3};
-use windsph::{Config, Domain, HeightField, Preset, Solver};
+use windsph::{Config, Domain, Flags, HeightField, Preset, Solver};
 
 const A: f64 = 100.0;
 const U: f32 = 10.0;
@@ -92,6 +92,8 @@ fn config(r: &Run, threads: u32) -> Config {
             cfg.half_extent_y_m = 3.0 * A;
             cfg.height_m = 5.0 * A;
             cfg.max_wind_mps = U as f64;
+            // Potential flow is known for the hemisphere itself.
+            cfg.flags = cfg.flags.with(Flags::EXACT_TERRAIN, true);
         }
         Scene::Pine => {
             cfg.half_extent_x_m = 750.0;

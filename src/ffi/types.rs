@@ -61,6 +61,11 @@ pub const WSPH_FLAG_VISCOSITY: u32 = 1 << 3;
 /// the ground takes the rough wall's shear stress and an eddy viscosity
 /// κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
 pub const WSPH_FLAG_BOUNDARY_LAYER: u32 = 1 << 4;
+/// `WsphConfig.flags`: the fluid stands on the terrain as loaded. Without it
+/// (default) it stands on an envelope of the terrain, never below it, at most
+/// 26.6° steep and rounded over 3 particle spacings; samples read a height
+/// above the terrain as that height above the envelope.
+pub const WSPH_FLAG_EXACT_TERRAIN: u32 = 1 << 5;
 
 /// `WsphConfig.ghost_layout`: along the terrain normal (default).
 pub const WSPH_GHOSTS_NORMAL: u32 = 0;

@@ -69,7 +69,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
     let p = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
-    let terrain = &sim.terrain;
+    let terrain = &sim.ground;
     let anchor = sim.anchor;
     let two_d = sim.two_d();
     // Ghosts lie at least half a spacing below the surface: a particle whose
@@ -188,7 +188,7 @@ pub(super) fn hydrostatic(sim: &mut Sim) {
     let Some(column) = sim.params.column(sim.region.column_top()) else {
         return;
     };
-    let (terrain, anchor, rho0) = (&sim.terrain, sim.anchor, sim.params.rho0);
+    let (terrain, anchor, rho0) = (&sim.ground, sim.anchor, sim.params.rho0);
     let (calibration, dx) = (&sim.lattice_calibration, sim.region.dx);
     let datum = sim.ghosts.datum;
     let f = &mut sim.fluid;
@@ -238,7 +238,7 @@ pub(super) fn heights(sim: &mut Sim) {
     if !sim.params.boundary_layer() {
         return;
     }
-    let (terrain, anchor, params) = (&sim.terrain, sim.anchor, sim.params);
+    let (terrain, anchor, params) = (&sim.ground, sim.anchor, sim.params);
     let top = sim.region.column_top();
     let f = &mut sim.fluid;
     let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
@@ -329,7 +329,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
     let region = sim.region;
     let (travel, drift) = (sim.travel, sim.wind_travel);
     let phase = region.phase(travel);
-    let (terrain, anchor, two_d) = (&sim.terrain, sim.anchor, sim.two_d());
+    let (terrain, anchor, two_d) = (&sim.ground, sim.anchor, sim.two_d());
     let f = &mut sim.fluid;
     let (pos, vel, set, rho, pr, near, grid) = (
         &f.pos,
@@ -518,7 +518,7 @@ pub(super) fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
 /// accelerations first; DFSPH has updated them already), then swept
 /// collision with the terrain.
 pub(super) fn integrate(sim: &mut Sim, dt: f32, kick: bool) -> bool {
-    let terrain = &sim.terrain;
+    let terrain = &sim.ground;
     let anchor = sim.anchor;
     let eps = 0.002 * sim.params.dx;
     let two_d = sim.two_d();
@@ -572,7 +572,7 @@ pub(super) fn integrate(sim: &mut Sim, dt: f32, kick: bool) -> bool {
 }
 
 pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
-    let terrain = &sim.terrain;
+    let terrain = &sim.ground;
     let anchor = sim.anchor;
     let wind = sim.wind;
     let two_d = sim.two_d();
