@@ -2,8 +2,8 @@
 //! particle lattice can follow.
 //!
 //! The fluid stands in vertical columns on a lattice of spacing Δ and its
-//! column top follows the ground. Where the ground rises more than about Δ
-//! from one column to the next (slopes over 45°) neighbouring columns and
+//! column top follows the ground. Where the ground rises steeply from one
+//! column to the next (beyond 45° by more than Δ) neighbouring columns and
 //! their lids no longer overlap, and the air leaks out of the gap; kinks
 //! sharper than the kernel's support leave the ghost layers spread apart
 //! and the columns meeting the ground unevenly. The fluid therefore stands
@@ -40,21 +40,27 @@ impl HeightField {
     pub fn upper_envelope(&self, max_slope: f64, radius_m: f64) -> HeightField {
         let (cols, rows) = (self.cols(), self.rows());
         let (cx, cy) = self.cell_size();
-        let mut h: Vec<f64> = self.heights().iter().map(|&v| v as f64).collect();
-        lipschitz_envelope(&mut h, cols, rows, max_slope * cx, max_slope * cy);
+        // f32 as the grid itself, so that a grid near the size limit needs
+        // one more copy, not two; the means sum in f64.
+        let mut h = self.heights().to_vec();
+        lipschitz_envelope(
+            &mut h,
+            cols,
+            rows,
+            (max_slope * cx) as f32,
+            (max_slope * cy) as f32,
+        );
         let kx = (radius_m / cx).floor() as usize;
         let ky = (radius_m / cy).floor() as usize;
         window(&mut h, cols, rows, kx, ky, max_over);
         window(&mut h, cols, rows, kx, ky, mean_over);
         let original = self.heights();
-        let heights: Vec<f32> = h
-            .iter()
-            .zip(original)
-            // f64 → f32 rounds to nearest: never let that go below the terrain.
-            .map(|(&v, &g)| (v as f32).max(g))
-            .collect();
+        // The mean rounds: never let that go below the terrain.
+        for (v, &g) in h.iter_mut().zip(original) {
+            *v = v.max(g);
+        }
         let (ox, oy) = self.origin();
-        HeightField::new(heights, cols, rows, cx, cy, ox, oy)
+        HeightField::new(h, cols, rows, cx, cy, ox, oy)
             .expect("an envelope of a valid grid is a valid grid")
     }
 }
@@ -63,7 +69,7 @@ impl HeightField {
 /// with steps `sx` (a column), `sy` (a row) and their diagonal. Two sweeps,
 /// forward and backward, propagate every cone (as in a chamfer distance
 /// transform).
-fn lipschitz_envelope(h: &mut [f64], cols: usize, rows: usize, sx: f64, sy: f64) {
+fn lipschitz_envelope(h: &mut [f32], cols: usize, rows: usize, sx: f32, sy: f32) {
     let sd = (sx * sx + sy * sy).sqrt();
     let at = |c: usize, r: usize| r * cols + c;
     for r in 0..rows {
@@ -108,12 +114,12 @@ fn lipschitz_envelope(h: &mut [f64], cols: usize, rows: usize, sx: f64, sy: f64)
 /// `kx`, `ky` around it, cut at the grid's edges. Separable: rows, then
 /// columns.
 fn window(
-    h: &mut [f64],
+    h: &mut [f32],
     cols: usize,
     rows: usize,
     kx: usize,
     ky: usize,
-    reduce: fn(&mut [f64], usize, &mut Vec<f64>),
+    reduce: fn(&mut [f32], usize, &mut Vec<f64>),
 ) {
     let (mut line, mut scratch) = (Vec::new(), Vec::new());
     if kx > 0 {
@@ -134,28 +140,28 @@ fn window(
 }
 
 /// Each value of `line` becomes the maximum within `k` places of it.
-fn max_over(line: &mut [f64], k: usize, src: &mut Vec<f64>) {
+fn max_over(line: &mut [f32], k: usize, src: &mut Vec<f64>) {
     src.clear();
-    src.extend_from_slice(line);
+    src.extend(line.iter().map(|&v| v as f64));
     let n = line.len();
     for (i, out) in line.iter_mut().enumerate() {
         let (a, b) = (i.saturating_sub(k), (i + k).min(n - 1));
-        *out = src[a..=b].iter().copied().fold(f64::MIN, f64::max);
+        *out = src[a..=b].iter().copied().fold(f64::MIN, f64::max) as f32;
     }
 }
 
 /// Each value of `line` becomes the mean within `k` places of it (prefix
 /// sums).
-fn mean_over(line: &mut [f64], k: usize, sum: &mut Vec<f64>) {
+fn mean_over(line: &mut [f32], k: usize, sum: &mut Vec<f64>) {
     let n = line.len();
     sum.clear();
     sum.push(0.0);
     for i in 0..n {
-        sum.push(sum[i] + line[i]);
+        sum.push(sum[i] + line[i] as f64);
     }
     for (i, out) in line.iter_mut().enumerate() {
         let (a, b) = (i.saturating_sub(k), (i + k).min(n - 1));
-        *out = (sum[b + 1] - sum[a]) / (b + 1 - a) as f64;
+        *out = ((sum[b + 1] - sum[a]) / (b + 1 - a) as f64) as f32;
     }
 }
 
