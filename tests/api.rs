@@ -316,6 +316,45 @@ fn samples_report_their_source() {
     assert_eq!(at(125.0, 0.0, 50.0).source, Source::Inflow);
 }
 
+/// At the foot of a cliff the fluid stands on a ramp up to 100 m above the
+/// terrain (`Domain::fluid_ground`); a sample a few metres above the
+/// terrain there is read as high above the fluid's ground: SPH air at rest
+/// density, not the global wind of an empty kernel below the fluid.
+#[test]
+fn samples_at_a_cliff_foot_read_the_fluid_above_its_ground() {
+    let mut cfg = Config::default();
+    cfg.half_extent_x_m = 200.0;
+    cfg.half_extent_y_m = 200.0;
+    cfg.height_m = 200.0;
+    let mut d = Domain::new(cfg).unwrap();
+    // A cliff 200 m high along x = 0, the plateau east of it.
+    let cliff = HeightField::from_fn(161, 161, 5.0, -400.0, -400.0, |x, _| {
+        (20.0 * x).clamp(0.0, 200.0)
+    })
+    .unwrap();
+    d.load_heightmap(cliff).unwrap();
+    d.set_center(0.0, 0.0).unwrap();
+    d.set_global_wind(Vec3::new(5.0, 0.0, 0.0)).unwrap();
+    d.step(0.5).unwrap();
+    let (x, y) = (-60.0, 0.0);
+    let ground = d.terrain_height(x, y).unwrap();
+    let fluid_ground = d.fluid_ground().unwrap().height(x, y);
+    assert!(
+        fluid_ground - ground > 90.0,
+        "the ramp stands {} m above the foot",
+        fluid_ground - ground
+    );
+    for agl in [2.0, 10.0, 50.0] {
+        let s = d.sample(DVec3::new(x, y, ground + agl)).unwrap();
+        assert_eq!(s.source, Source::Sph, "{agl} m above the foot");
+        assert!(
+            (s.density - 1.225).abs() < 0.05 * 1.225,
+            "{agl} m above the foot: {} kg/m³",
+            s.density
+        );
+    }
+}
+
 /// `step(dt)` keeps the fluid within one stable substep behind the caller's
 /// clock, from a 240 Hz frame to a whole second, and a frame shorter than a
 /// substep takes none: at 240 Hz one second costs as many substeps as one
