@@ -10,7 +10,7 @@
 //!
 //! It holds the mass and the particle count exactly, keeps the mean density
 //! from drifting by more than 0.1% of rest once the flow has spun up, and
-//! keeps the fastest particle from growing. Figures: docs/long-run.md; the
+//! keeps the fastest particle from growing. Figures: docs/robustness.md; the
 //! whole series goes to `target/long-run.tsv`.
 
 mod common;
