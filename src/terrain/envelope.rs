@@ -55,8 +55,10 @@ impl HeightField {
         window(&mut h, cols, rows, kx, ky, max_over);
         window(&mut h, cols, rows, kx, ky, mean_over);
         let original = self.heights();
-        // The mean rounds: never let that go below the terrain.
+        // The mean rounds: never let that go below the terrain. Only the
+        // rounding: by construction the mean is at least the terrain.
         for (v, &g) in h.iter_mut().zip(original) {
+            debug_assert!(g - *v <= 1e-5 * g.abs().max(1.0), "{v} under {g}");
             *v = v.max(g);
         }
         let (ox, oy) = self.origin();
