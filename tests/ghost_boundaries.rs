@@ -168,6 +168,96 @@ fn ground_particles_have_a_filled_kernel() {
     }
 }
 
+/// Ridges whose faces rise at 30° to 150 m (the fluid's ground ramps them at
+/// its 0.5 slope limit and rounds crests and valleys), and value noise 0–30 m
+/// on a 20 m lattice.
+fn ridges_and_rough_ground(x: f64, y: f64, rough: bool) -> f64 {
+    if !rough {
+        let rise = 30f64.to_radians().tan();
+        let period = 2.0 * 150.0 / rise;
+        let s = x.rem_euclid(period);
+        return rise * s.min(period - s);
+    }
+    let node = |i: i64, j: i64| {
+        let h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+        30.0 * ((h ^ (h >> 29)).wrapping_mul(0xBF58_476D_1CE4_E5B9) >> 11) as f64
+            / (1u64 << 53) as f64
+    };
+    let (u, v) = (x / 20.0, y / 20.0);
+    let (i, j) = (u.floor() as i64, v.floor() as i64);
+    let (fu, fv) = (u - u.floor(), v - v.floor());
+    let a = node(i, j) + (node(i + 1, j) - node(i, j)) * fu;
+    let b = node(i, j + 1) + (node(i + 1, j + 1) - node(i, j + 1)) * fu;
+    a + (b - a) * fv
+}
+
+/// Still air over sloping, curved and rough ground stays still, standing and
+/// under a domain circling at 250 m/s. The lattice the fill lays (and the ring
+/// lays again on new ground as the domain moves) stands upright over the
+/// ground, so near the ghosts and over slopes its density sums are not the
+/// square lattice's: the bottom layer summed 0.6–1.7% light over the ridges,
+/// and against the frozen ring's exact pressure that drove still air to
+/// 3–4 m/s standing and to 4–7 m/s moving (c = 300 m/s: c·δρ/ρ). With the
+/// ghosts' calibration of those sums every SPH particle of the fresh lattice
+/// reads rest density to 1e-5 (f32 sums of some hundred terms; measured
+/// 4e-7; without it 1.7% off). In still air nothing slides over the ghosts,
+/// so no ripple either: after 150 frames no particle may be faster than
+/// 0.03 m/s, what a density error of 1e-4 drives at this sound speed
+/// (measured 0.006 m/s; without the calibration 3–7 m/s).
+#[test]
+fn still_air_over_slopes_and_rough_ground_stays_still() {
+    for (rough, dx) in [(false, 20.0), (true, 5.0)] {
+        for speed in [0.0, 250.0] {
+            let mut cfg = Config::default();
+            cfg.particle_spacing_m = dx;
+            cfg.half_extent_x_m = 6.0 * dx;
+            cfg.half_extent_y_m = 6.0 * dx;
+            cfg.height_m = 6.0 * dx;
+            cfg.threads = 1;
+            let mut d = Domain::new(cfg).unwrap();
+            let t = HeightField::from_fn(681, 681, 5.0, -1700.0, -1700.0, |x, y| {
+                ridges_and_rough_ground(x, y, rough)
+            })
+            .unwrap();
+            d.load_heightmap(t).unwrap();
+            let circle = |k: usize| {
+                let angle = speed * k as f64 / 30.0 / 1000.0;
+                (1000.0 * angle.cos(), 1000.0 * angle.sin())
+            };
+            let (x, y) = circle(0);
+            d.set_center(x, y).unwrap();
+            d.substep(1.0).unwrap();
+            let rest = d.config().rest_density_kgm3 as f32;
+            let p = d.particles().unwrap();
+            let worst = (0..p.pos.len())
+                .filter(|&i| p.set[i] == Set::Sph)
+                .map(|i| (p.density[i] - rest).abs() / rest)
+                .fold(0.0f32, f32::max);
+            assert!(
+                worst < 1e-5,
+                "rough {rough}: the fresh lattice's density is {worst} off rest"
+            );
+            for k in 1..=150 {
+                let (x, y) = circle(k);
+                d.set_center(x, y).unwrap();
+                d.step(1.0 / 30.0).unwrap();
+            }
+            let p = d.particles().unwrap();
+            let fastest = p.vel.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+            let end = (0..p.pos.len())
+                .filter(|&i| p.set[i] == Set::Sph)
+                .map(|i| (p.density[i] - rest).abs() / rest)
+                .fold(0.0f32, f32::max);
+            println!("rough {rough}, {speed} m/s: fresh lattice {worst:.2e} off rest; after 150 frames {end:.2e} off rest, fastest {fastest:.4} m/s");
+            assert!(
+                fastest < 0.03,
+                "rough {rough}, moving at {speed} m/s: still air at {fastest} m/s"
+            );
+        }
+    }
+}
+
 /// `ridge3d` with 30 m/s wind: over 2000 WCSPH substeps (30 s) or 200 DFSPH
 /// ones (~28 s) no fluid particle is ever below the terrain.
 #[test]

@@ -69,6 +69,8 @@ pub struct Ghosts {
     /// those are read by the force pass, which has the same neighbours.
     pub used: Vec<AtomicBool>,
     pub grid: CellGrid,
+    /// The lattice's density sums near the ground, laid with the ghosts.
+    pub calibration: GroundCalibration,
     /// World column range and anchor the current layout was made for.
     laid_for: Option<(i64, i64, i64, i64, DVec2)>,
     perm: Vec<u32>,
@@ -97,8 +99,6 @@ impl Ghosts {
         self.pos.is_empty()
     }
 
-    /// Lays the ghosts under the footprint around `spec.center`, unless the
-    /// current layout already covers the same columns in the same frame.
     /// Heap memory held, bytes.
     pub fn heap_bytes(&self) -> usize {
         12 * (self.pos.capacity()
@@ -115,8 +115,11 @@ impl Ghosts {
                 + self.scratch_f.capacity())
             + self.used.capacity()
             + self.grid.heap_bytes()
+            + 4 * self.calibration.factor.capacity()
     }
 
+    /// Lays the ghosts under the footprint around `spec.center`, unless the
+    /// current layout already covers the same columns in the same frame.
     pub fn lay(
         &mut self,
         terrain: &HeightField,
@@ -275,6 +278,15 @@ impl Ghosts {
                 *rho = params.density(b);
             }
         }
+        self.calibration = GroundCalibration::new(
+            terrain,
+            region,
+            params,
+            spec,
+            [i0, i1, j0, j1],
+            (&self.pos, &self.mass, &self.grid),
+            &self.calibration,
+        );
     }
 
     /// Forgets the layout, so the next `lay` lays anew.
@@ -338,6 +350,229 @@ impl Ghosts {
                     Wall::NoSlip => -v_m,
                 };
             });
+    }
+}
+
+/// Per column of the ghosts' lattice and per fluid layer near the ground, the
+/// factor that takes the density sum of the lattice as the ring lays it
+/// (columns upright, layers at their height above the ground) plus the ghosts
+/// to the density the fill gives that layer: rest density, or hydrostatic
+/// with gravity.
+///
+/// Why: the ghosts' masses are calibrated over flat ground, where the bottom
+/// layer sums right. Over sloping or curved ground it summed 0.6–1.7% light
+/// at a 0.5 slope's foot and in a rounded valley, and the sheared lattice
+/// above sums up to 0.5% off, while the frozen ring beside the region keeps
+/// the exact pressure: at c = 300 m/s still air fell and sloshed at 3–4 m/s
+/// from the fill, and again wherever a moving domain laid its ring on new
+/// ground. Multiplying each SPH particle's sum by this factor at its place
+/// puts the freshly laid lattice at its own density on any ground, so the
+/// ring and the region start, and stay, in balance.
+#[derive(Debug, Default)]
+pub struct GroundCalibration {
+    /// World lattice index of the first column and row, and the frame's
+    /// anchor the table was made in.
+    start: (i64, i64),
+    anchor: DVec2,
+    two_d: bool,
+    /// Local position of column (i0, j0)'s centre.
+    first: Vec2,
+    dx: f32,
+    cols: usize,
+    rows: usize,
+    /// Height above ground of each tabulated layer.
+    heights: Vec<f32>,
+    /// `factor[(row · cols + col) · layers + k]`.
+    factor: Vec<f32>,
+}
+
+impl GroundCalibration {
+    fn new(
+        terrain: &HeightField,
+        region: &Region,
+        params: &Params,
+        spec: LayoutSpec,
+        [i0, i1, j0, j1]: [i64; 4],
+        (gpos, gmass, ggrid): (&[Vec3], &[f32], &CellGrid),
+        before: &GroundCalibration,
+    ) -> GroundCalibration {
+        let k = params.kernels;
+        let dx = region.dx as f64;
+        let two_d = region.dim == Dim::Two;
+        let top = region.column_top();
+        let (cols, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
+        let lo = spec.lattice_origin;
+        let column = |i: i64, j: i64| {
+            let x = lo.x + (i as f64 + 0.5) * dx;
+            let y = if two_d {
+                spec.anchor.y
+            } else {
+                lo.y + (j as f64 + 0.5) * dx
+            };
+            (x, y)
+        };
+        // The fluid layers the ghosts reach (a layer m spacings up is
+        // (m + ½)·n_z·Δ from the surface; on the fluid's ground n_z ≥ 0.89)
+        // and above them, at least one, whose factor is the sheared
+        // lattice's own and holds higher up: 2·h/Δ + 1 layers.
+        let layers = 2 * (k.h / region.dx).ceil() as usize + 1;
+        let heights: Vec<f32> = (0..layers)
+            .map(|m| params.height((m as f32 + 0.5) * region.dx, top))
+            .collect();
+        let target = |h: f32| {
+            let p = params.hydrostatic(params.mass_height(h, top), top);
+            if p == 0.0 {
+                params.rho0
+            } else {
+                params.density(p)
+            }
+        };
+        let reach = (k.h as f64 / dx).ceil() as i64;
+        let (jr, local) = (if two_d { 0 } else { reach }, |x: f64, y: f64, z: f64| {
+            Vec3::new(
+                (x - spec.anchor.x) as f32,
+                if two_d {
+                    0.0
+                } else {
+                    (y - spec.anchor.y) as f32
+                },
+                z as f32,
+            )
+        });
+        let mut factor = vec![1.0f32; cols * rows * layers];
+        factor
+            .par_chunks_mut(layers)
+            .enumerate()
+            .for_each(|(c, out)| {
+                let (i, j) = (i0 + (c % cols) as i64, j0 + (c / cols) as i64);
+                if let Some(kept) =
+                    before.kept((i, j), spec.anchor, &heights, reach, [i0, i1, j0, j1])
+                {
+                    out.copy_from_slice(kept);
+                    return;
+                }
+                let (x, y) = column(i, j);
+                let ground = terrain.height(x, y);
+                for (m, f) in out.iter_mut().enumerate() {
+                    let p = local(x, y, ground + heights[m] as f64);
+                    let mut sum = 0.0f32;
+                    for b in -jr..=jr {
+                        for a in -reach..=reach {
+                            let (xa, yb) = column(i + a, j + b);
+                            let g = terrain.height(xa, yb);
+                            // The fluid's layers and the lid's above them.
+                            for layer in 0..region.layers + region.lid_layers {
+                                let h = params.height((layer as f32 + 0.5) * region.dx, top);
+                                let q = local(xa, yb, g + h as f64);
+                                if q.z - p.z > k.h {
+                                    break;
+                                }
+                                sum += k.poly6((q - p).length_squared());
+                            }
+                        }
+                    }
+                    sum *= params.mass;
+                    ggrid.for_each_neighbour(gpos, p, k.h2, |g, _, r2| {
+                        sum += gmass[g] * k.poly6(r2);
+                    });
+                    *f = if sum > 0.0 {
+                        target(heights[m]) / sum
+                    } else {
+                        1.0
+                    };
+                }
+            });
+        let (x, y) = column(i0, j0);
+        GroundCalibration {
+            start: (i0, j0),
+            anchor: spec.anchor,
+            two_d,
+            first: Vec2::new(local(x, y, 0.0).x, local(x, y, 0.0).y),
+            dx: region.dx,
+            cols,
+            rows,
+            heights,
+            factor,
+        }
+    }
+
+    /// The factors of world column (i, j) if this table holds them for the
+    /// same frame and layer heights, and the ghosts they summed are those of
+    /// the new layout `range` (i0, i1, j0, j1): the columns within reach of
+    /// it that either layout holds are the same. The reach is twice the
+    /// kernel's plus one column, since a ghost laid along a steep normal
+    /// stands up to a support radius off its column. A layout moved by a
+    /// column keeps all but the strips next to its moving edges.
+    fn kept(
+        &self,
+        (i, j): (i64, i64),
+        anchor: DVec2,
+        heights: &[f32],
+        reach: i64,
+        [i0, i1, j0, j1]: [i64; 4],
+    ) -> Option<&[f32]> {
+        if self.anchor != anchor || self.heights != heights {
+            return None;
+        }
+        let r = 2 * reach + 1;
+        let (a, b) = (i - self.start.0, j - self.start.1);
+        let (old_i1, old_j1) = (
+            self.start.0 + self.cols as i64 - 1,
+            self.start.1 + self.rows as i64 - 1,
+        );
+        let same = |v: i64, lo: i64, hi: i64, old_lo: i64, old_hi: i64| {
+            v >= old_lo
+                && v <= old_hi
+                && (v - r).max(lo) == (v - r).max(old_lo)
+                && (v + r).min(hi) == (v + r).min(old_hi)
+        };
+        let rows_same = if self.two_d {
+            j == self.start.1
+        } else {
+            same(j, j0, j1, self.start.1, old_j1)
+        };
+        if !same(i, i0, i1, self.start.0, old_i1) || !rows_same {
+            return None;
+        }
+        let layers = heights.len();
+        let at = (b as usize * self.cols + a as usize) * layers;
+        Some(&self.factor[at..at + layers])
+    }
+
+    /// The factor at local `(x, y)`, `height` above the fluid's ground:
+    /// bilinear between columns, linear between layers, the top layer's
+    /// above it and the bottom one's below; 1 before any layout.
+    #[inline]
+    pub fn at(&self, x: f32, y: f32, height: f32) -> f32 {
+        if self.factor.is_empty() {
+            return 1.0;
+        }
+        let n = self.heights.len();
+        let cell = |v: f32, count: usize| {
+            let u = v.clamp(0.0, (count - 1) as f32);
+            let i = (u as usize).min(count.saturating_sub(2));
+            (i, u - i as f32)
+        };
+        let (i, fu) = cell((x - self.first.x) / self.dx, self.cols);
+        let (j, fv) = cell((y - self.first.y) / self.dx, self.rows);
+        let (m, fz) = {
+            let mut m = 0;
+            while m + 2 < n && self.heights[m + 1] < height {
+                m += 1;
+            }
+            let (z0, z1) = (self.heights[m], self.heights[m + 1]);
+            (m, ((height - z0) / (z1 - z0)).clamp(0.0, 1.0))
+        };
+        let column = |i: usize, j: usize| {
+            let at = (j * self.cols + i) * n + m;
+            let (a, b) = (self.factor[at], self.factor[at + 1]);
+            a + (b - a) * fz
+        };
+        let i1 = (i + 1).min(self.cols - 1);
+        let j1 = (j + 1).min(self.rows - 1);
+        let lo = column(i, j) + (column(i1, j) - column(i, j)) * fu;
+        let hi = column(i, j1) + (column(i1, j1) - column(i, j1)) * fu;
+        lo + (hi - lo) * fv
     }
 }
 

@@ -113,7 +113,8 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
         dn *= p.mass;
         let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
         let nz = ghost::surface_normal(terrain, wx, wy, two_d).z;
-        let gap = (xi.z as f64 - terrain.height(wx, wy)) * nz;
+        let ground = terrain.height(wx, wy);
+        let gap = (xi.z as f64 - ground) * nz;
         let close = gap < ghost_reach as f64;
         if close {
             g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
@@ -129,6 +130,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
                 }
             });
         }
+        d *= g.calibration.at(xi.x, xi.y, xi.z - ground as f32);
         let denom = gsum.length_squared() + gsq;
         let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
         (d, dn * p.near_k, u8::from(close), factor, mask)
