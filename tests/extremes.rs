@@ -427,9 +427,8 @@ fn run(scene: &Scene) -> Result<Outcome, String> {
 }
 
 /// Runs the scenes on every core, one thread each, and fails with every
-/// scene that broke a check; the density and speed bounds are held only
-/// where `bounds_held` says so, and listed elsewhere.
-fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
+/// scene that broke a check.
+fn run_all(scenes: &[Scene]) {
     let clock = std::time::Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Result<Outcome, String>)>> = Mutex::new(Vec::new());
@@ -446,7 +445,7 @@ fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
     });
     let mut results = results.into_inner().unwrap();
     results.sort_by_key(|r| r.0);
-    let (mut failed, mut not_held) = (Vec::new(), Vec::new());
+    let mut failed = Vec::new();
     let (mut worst_density, mut worst_speed, mut budget, mut substeps) = (0.0f64, 0.0f64, 0, 0);
     // Scenes and failures by each factor's value, to see which extremes break.
     let mut tally: Vec<(String, usize, usize)> = Vec::new();
@@ -458,10 +457,8 @@ fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
                 worst_speed = worst_speed.max(o.speed_ratio);
                 budget += o.budget_calls;
                 substeps += o.substeps;
-                match &o.bounds {
-                    Some(e) if bounds_held(sc) => failed.push(format!("{sc:?}: {e}")),
-                    Some(e) => not_held.push(format!("{sc:?}: {e}")),
-                    None => {}
+                if let Some(e) = &o.bounds {
+                    failed.push(format!("{sc:?}: {e}"));
                 }
                 o.bounds.is_some()
             }
@@ -490,7 +487,7 @@ fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
         "{} scenes in {:.0} s: {} broke a check; worst density {:.2}% off rest, fastest particle {:.2} of its bound; {budget} of {} calls over budget, {substeps} substeps",
         scenes.len(),
         clock.elapsed().as_secs_f64(),
-        failed.len() + not_held.len(),
+        failed.len(),
         100.0 * worst_density,
         worst_speed,
         scenes.len() * STEPS
@@ -498,32 +495,18 @@ fn run_all(scenes: &[Scene], bounds_held: impl Fn(&Scene) -> bool) {
     for (key, n, bad) in &tally {
         println!("{key}: {bad} of {n} broke a check");
     }
-    for e in &not_held {
-        println!("bound not held yet: {e}");
-    }
     assert!(failed.is_empty(), "{}", failed.join("\n"));
 }
 
 /// CI: every check on every sampled scene, the density and speed bounds
-/// included, except those bounds in the one sampled scene that does not hold
-/// them yet (docs/robustness.md): light wind over rough ground at 5 m,
-/// circling at 60 m/s in whole-second frames, where a particle reaches 5.8 m/s
-/// against 3 m/s. It is listed, not failed.
+/// included.
 #[test]
 fn sampled_scenes_hold_at_the_extremes() {
-    let not_yet = |s: &Scene| {
-        s.wind == WINDS[1]
-            && s.terrain == Terrain::Rough
-            && s.spacing == 5.0
-            && s.motion == Motion::Circle(60.0)
-            && s.dt == 1.0
-    };
-    assert_eq!(sampled().iter().filter(|s| not_yet(s)).count(), 1);
-    run_all(&sampled(), |s| !not_yet(s));
+    run_all(&sampled());
 }
 
 #[test]
 #[ignore = "the whole matrix, 1080 scenes: cargo test --release --test extremes -- --ignored --nocapture"]
 fn every_scene_holds_at_the_extremes() {
-    run_all(&matrix(), |_| true);
+    run_all(&matrix());
 }
