@@ -83,6 +83,15 @@ fn main() {
         d.substep(1.0).unwrap();
         steady.push(t.elapsed().as_secs_f64());
     }
+    // Moves of one spacing each: the footprint crosses a column every time,
+    // so the ghosts are laid again.
+    let dx = d.config().particle_spacing_m;
+    let mut column = Vec::new();
+    for k in 1..=5 {
+        let t = Instant::now();
+        d.set_center(c.x + 20_000.0 + k as f64 * dx, c.y).unwrap();
+        column.push(t.elapsed().as_secs_f64());
+    }
     let s2 = d.stats();
     assert_eq!(
         s.sph_particles + s.inflow_particles + s.lid_particles,
@@ -117,6 +126,10 @@ fn main() {
     );
     println!("| `set_center` 20 km away | {:.1} ms |", moved * 1e3);
     println!("| first substep after the move | {:.1} ms |", first * 1e3);
+    println!(
+        "| `set_center` one spacing on, the ghosts laid again (median of 5) | {:.1} ms |",
+        median(column) * 1e3
+    );
     println!(
         "| substep, steady (median of 5) | {:.1} ms |",
         median(steady) * 1e3
