@@ -1,7 +1,9 @@
 //! Fixed ghost particles: coverage and depth under the whole footprint, that
 //! they follow the terrain when the domain moves, that they fill the kernel
 //! of particles on the ground, that no fluid particle ever gets below the
-//! terrain, and that free-slip flow along a 45° slope keeps its speed.
+//! terrain, that free-slip flow along a 45° slope keeps its speed, and that
+//! still air over slopes and rough ground stays still (the ground
+//! calibration).
 
 mod common;
 
@@ -202,9 +204,10 @@ fn ridges_and_rough_ground(x: f64, y: f64, rough: bool) -> f64 {
 /// ghosts' calibration of those sums every SPH particle of the fresh lattice
 /// reads rest density to 1e-5 (f32 sums of some hundred terms; measured
 /// 4e-7; without it 1.7% off). In still air nothing slides over the ghosts,
-/// so no ripple either: after 150 frames no particle may be faster than
-/// 0.03 m/s, what a density error of 1e-4 drives at this sound speed
-/// (measured 0.006 m/s; without the calibration 3–7 m/s).
+/// so no ripple either: after 150 frames every density must be within 1e-4
+/// of rest and no particle faster than 0.03 m/s, what such an error drives
+/// at this sound speed (measured 1.6e-5 and 0.006 m/s; without the
+/// calibration 3–7 m/s).
 #[test]
 fn still_air_over_slopes_and_rough_ground_stays_still() {
     for (rough, dx) in [(false, 20.0), (true, 5.0)] {
@@ -251,8 +254,8 @@ fn still_air_over_slopes_and_rough_ground_stays_still() {
                 .fold(0.0f32, f32::max);
             println!("rough {rough}, {speed} m/s: fresh lattice {worst:.2e} off rest; after 150 frames {end:.2e} off rest, fastest {fastest:.4} m/s");
             assert!(
-                fastest < 0.03,
-                "rough {rough}, moving at {speed} m/s: still air at {fastest} m/s"
+                end < 1e-4 && fastest < 0.03,
+                "rough {rough}, moving at {speed} m/s: still air at {fastest} m/s, density {end} off rest"
             );
         }
     }
