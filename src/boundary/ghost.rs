@@ -27,6 +27,10 @@
 //! over the fluid particles): density and pressure (plus the hydrostatic
 //! difference when gravity is on), and the velocity with its normal component
 //! reversed (free slip) or all of it reversed (no slip).
+//!
+//! With each layout comes a [`GroundCalibration`]: the factor that takes the
+//! density sums of the lattice near the ground, with these ghosts, to the
+//! fill's density, on slopes and curves as over flat ground.
 
 use crate::boundary::Region;
 use crate::config::{Dim, GhostLayout, Wall};
