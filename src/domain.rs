@@ -381,7 +381,7 @@ pub(crate) fn frozen_z(
 /// Density of a frozen (ring or lid) particle at `agl` below a column top
 /// `top`: rest density, or hydrostatic with gravity.
 #[inline]
-fn frozen_density(params: &Params, agl: f32, top: f32) -> f32 {
+pub(crate) fn frozen_density(params: &Params, agl: f32, top: f32) -> f32 {
     let p = params.hydrostatic(agl, top);
     if p == 0.0 {
         params.rho0

@@ -423,14 +423,6 @@ impl GroundCalibration {
         let heights: Vec<f32> = (0..layers)
             .map(|m| params.height((m as f32 + 0.5) * region.dx, top))
             .collect();
-        let target = |h: f32| {
-            let p = params.hydrostatic(params.mass_height(h, top), top);
-            if p == 0.0 {
-                params.rho0
-            } else {
-                params.density(p)
-            }
-        };
         let reach = (k.h as f64 / dx).ceil() as i64;
         let (jr, local) = (if two_d { 0 } else { reach }, |x: f64, y: f64, z: f64| {
             Vec3::new(
@@ -480,7 +472,8 @@ impl GroundCalibration {
                         sum += gmass[g] * k.poly6(r2);
                     });
                     *f = if sum > 0.0 {
-                        target(heights[m]) / sum
+                        let mass_height = (m as f32 + 0.5) * region.dx;
+                        crate::domain::frozen_density(params, mass_height, top) / sum
                     } else {
                         1.0
                     };
