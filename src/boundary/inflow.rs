@@ -126,6 +126,20 @@ impl Region {
             && (self.dim == Dim::Two || rel.y.abs() < self.half.y + offset.y)
     }
 
+    /// The horizontal unit normal into the region of its side nearest a
+    /// point outside it (relative to the centre): along x where the point
+    /// lies farther beyond the x threshold than beyond the y one.
+    #[inline]
+    pub fn inward_normal(&self, rel: Vec2) -> Vec2 {
+        let beyond_x = rel.x.abs() - self.half.x;
+        let beyond_y = rel.y.abs() - self.half.y;
+        if self.dim == Dim::Two || beyond_x >= beyond_y {
+            Vec2::new(-rel.x.signum(), 0.0)
+        } else {
+            Vec2::new(0.0, -rel.y.signum())
+        }
+    }
+
     /// Whether a point lies inside the footprint.
     #[inline]
     pub fn in_footprint(&self, rel: Vec2) -> bool {
@@ -190,6 +204,32 @@ impl Region {
         }
         out
     }
+}
+
+/// Pressure of a frozen particle at the open boundary that lets sound leave
+/// the region instead of reflecting it (the characteristics of linear
+/// acoustics, as in non-reflecting boundary conditions for weakly
+/// compressible flow). Along the inward normal `inward`, the wave entering
+/// the region, u + p/(ρc), is the frozen state's (`frozen`, `v_frozen`);
+/// the wave leaving it, u − p/(ρc), is the fluid's next to the boundary
+/// (`inside`, `v_inside`). The boundary's pressure satisfies both:
+/// p = ½ (p_frozen + p_inside + ρc (v_frozen − v_inside)·n). `impedance`
+/// is ρ0·c.
+///
+/// Why: a frozen ring and lid that keep their pressure are rigid walls to
+/// sound. Waves that the terrain makes inside a small region (a valley or
+/// a crest bending the flow by 50°) bounced between them and piled up into
+/// density swings of 5–10% at the inflow.
+#[inline]
+pub fn characteristic_pressure(
+    frozen: f32,
+    inside: f32,
+    v_frozen: Vec3,
+    v_inside: Vec3,
+    inward: Vec3,
+    impedance: f32,
+) -> f32 {
+    0.5 * (frozen + inside + impedance * (v_frozen - v_inside).dot(inward))
 }
 
 /// Velocity of a frozen particle: the global wind's horizontal part, and the

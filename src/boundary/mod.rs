@@ -5,4 +5,4 @@ pub mod ghost;
 pub mod inflow;
 
 pub use ghost::{Ghosts, LayoutSpec};
-pub use inflow::{frozen_velocity, Region};
+pub use inflow::{characteristic_pressure, frozen_velocity, Region};

@@ -330,6 +330,9 @@ pub struct Fluid {
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
+    /// WCSPH: scratch of the open boundary's pressures
+    /// ([`crate::sph::solver::open_boundary`]), swapped with `pressure`.
+    pub boundary_pressure: Vec<f32>,
     /// DFSPH only (empty otherwise): the factor α_i (the inverse diagonal of
     /// the pressure system) and the residual of its solve.
     pub factor: Vec<f32>,
@@ -373,6 +376,7 @@ impl Fluid {
             + self.near.capacity() * 4
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
+            + self.boundary_pressure.capacity() * 4
             + self.above.capacity() * 4
             + self.hydro.capacity() * 4
             + self.factor.capacity() * 4
@@ -401,6 +405,8 @@ impl Fluid {
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);
         self.near_ground.resize(n, 1);
+        self.boundary_pressure
+            .resize(if solver == Solver::Wcsph { n } else { 0 }, 0.0);
         let m = if solver == Solver::Dfsph { n } else { 0 };
         self.factor.resize(m, 0.0);
         self.residual.resize(m, 0.0);

@@ -5,7 +5,7 @@
 //! sorted arrays, and every reduction runs in fixed-size chunks summed in
 //! order: the result does not depend on the number of threads.
 
-use crate::boundary::{frozen_velocity, ghost};
+use crate::boundary::{characteristic_pressure, frozen_velocity, ghost};
 use crate::config::PressureKernel;
 use crate::domain::Sim;
 use crate::sph::{Kernels, NeighbourMask, Params, Set};
@@ -37,6 +37,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     //    With gravity, less a level hydrostatic background, whose force the
     //    body forces take exactly.
     pressure(sim);
+    // 2b. Open boundary: frozen particles within reach of the SPH set take
+    //     the pressure that lets sound leave the region (non-reflecting).
+    open_boundary(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
@@ -274,6 +277,52 @@ pub(super) fn pressure(sim: &mut Sim) {
                 (false, true) => p.hydrostatic(agl[i], top) - p.pressure(hydro[i]),
             };
         });
+}
+
+/// The open boundary's pressures (WCSPH): each ring and lid particle with
+/// SPH neighbours takes [`characteristic_pressure`] of its frozen state and
+/// of the kernel-weighted mean pressure and velocity of those neighbours;
+/// the inward normal is the nearest side's for the ring and the ground's
+/// (downwards) for the lid, which follows the ground. Frozen particles out
+/// of the SPH set's reach keep their pressure, as do positions and
+/// velocities: the frozen sets still move with the wind.
+pub(super) fn open_boundary(sim: &mut Sim) {
+    let k = sim.params.kernels;
+    let impedance = sim.params.rho0 * sim.params.c;
+    let (region, c) = (sim.region, sim.center_local());
+    let (terrain, anchor, two_d) = (&sim.ground, sim.anchor, sim.two_d());
+    let f = &mut sim.fluid;
+    let (pos, vel, set, grid, pr) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure);
+    f.boundary_pressure
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(i, out)| {
+            *out = pr[i];
+            if set[i] == Set::Sph {
+                return;
+            }
+            let xi = pos[i];
+            let (mut w, mut p_in, mut v_in) = (0.0f32, 0.0f32, Vec3::ZERO);
+            grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
+                if set[j] == Set::Sph {
+                    let wj = k.poly6(r2);
+                    w += wj;
+                    p_in += wj * pr[j];
+                    v_in += vel[j] * wj;
+                }
+            });
+            if w <= 0.0 {
+                return;
+            }
+            let inward = if set[i] == Set::Lid {
+                let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
+                -ghost::surface_normal(terrain, wx, wy, two_d).as_vec3()
+            } else {
+                region.inward_normal(Vec2::new(xi.x, xi.y) - c).extend(0.0)
+            };
+            *out = characteristic_pressure(pr[i], p_in / w, vel[i], v_in / w, inward, impedance);
+        });
+    std::mem::swap(&mut f.pressure, &mut f.boundary_pressure);
 }
 
 /// The global wind force: a uniform acceleration that relaxes the mean
