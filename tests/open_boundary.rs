@@ -37,8 +37,10 @@ fn rms_and_mean_u(d: &Domain, rest: f64) -> (f64, f64) {
 ///   and lid keeping their pressure left 0.40 of the peak, the
 ///   characteristic boundary leaves 0.11 (the rest is the particles'
 ///   rearrangement after the fronts).
-/// - The air inside ends at the new wind within 2% (the wave that enters
-///   carries the ring's state).
+/// - The air inside ends at the new wind within 2%: the wave that enters
+///   carries the ring's state. The frozen pressures pass this too (12.04
+///   m/s); a characteristic with the wrong sign of its velocity term fails
+///   both checks (12.56 m/s, and 1.75 of the peak left).
 #[test]
 fn a_wind_step_leaves_the_region_as_sound() {
     let mut cfg = Config::default();
@@ -58,7 +60,9 @@ fn a_wind_step_leaves_the_region_as_sound() {
     }
     let (before, _) = rms_and_mean_u(&d, rest);
     d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
-    let crossing = 400.0 / 150.0;
+    // The sound speed after the step (10 × max(max_wind_mps, wind)).
+    let c = d.params().unwrap().c as f64;
+    let crossing = 2.0 * d.config().half_extent_x_m / c;
     let (mut t, mut peak, mut late, mut late_n, mut u_end) = (0.0, 0.0f64, 0.0, 0, 0.0);
     while t < 8.0 * crossing {
         t += d.substep(1.0).unwrap();
