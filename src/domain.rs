@@ -15,6 +15,8 @@ use crate::sph::{Fluid, Params, Set};
 use crate::terrain::{Dem, GeoOrigin, HeightField, Placement};
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
+mod checkpoint;
+
 /// How far the centre may move from the anchor before particle coordinates
 /// are rebased, m.
 pub const REBASE_DISTANCE_M: f64 = 2_000.0;

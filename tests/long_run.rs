@@ -1,5 +1,5 @@
-//! The long run: 10⁵ WCSPH substeps on `pine` (some 3300 s of flow, about 2.6
-//! hours on two cores at 95 ms a developed substep). Behind `#[ignore]`:
+//! The long run: 10⁵ WCSPH substeps on `pine` (some 3300 s of flow, about
+//! 3.7 hours on two cores at 135 ms a developed substep). Behind `#[ignore]`:
 //!
 //! ```text
 //! cargo test --release --test long_run -- --ignored --nocapture
@@ -7,6 +7,14 @@
 //!
 //! `WINDSPH_LONG_RUN_SUBSTEPS` runs a shorter one (at least 13 000 substeps:
 //! the spin-up and three windows).
+//!
+//! The run is longer than one sitting, so it saves itself at the end of every
+//! window to `target/long-run.state` ([`windsph::Domain::save_state`] and the
+//! windows so far) and, started again, goes on from there to the bit
+//! (tests/checkpoint.rs). A state saved by another build is refused rather
+//! than continued on other code: delete the file to start over. Keep the
+//! test binary (`target/release/deps/long_run-…`) to go on after the sources
+//! change; the file is deleted when the run completes.
 //!
 //! It holds the mass and the particle count exactly, keeps the mean density
 //! from drifting by more than 0.1% of rest once the flow has spun up, and
@@ -17,7 +25,7 @@ mod common;
 
 use common::*;
 use std::io::Write;
-use windsph::Config;
+use windsph::{Config, Domain};
 
 const SUBSTEPS: usize = 100_000;
 /// Substeps per window of the series.
@@ -28,7 +36,7 @@ const SPIN_UP: usize = 10;
 /// Statistics are read every this many substeps.
 const EVERY: usize = 100;
 
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy, Default, PartialEq)]
 struct Window {
     sim_time: f64,
     mean_density: f64,
@@ -59,6 +67,109 @@ fn slope(y: &[f64]) -> (f64, f64) {
     (b, (res / (n - 2.0) / sxx).sqrt())
 }
 
+impl Window {
+    fn fields(&self) -> [f64; 5] {
+        [
+            self.sim_time,
+            self.mean_density,
+            self.min_density,
+            self.max_density,
+            self.peak_speed,
+        ]
+    }
+}
+
+/// Where the run saves itself, and what it saves besides the domain: the
+/// build that wrote it, the substeps done, the wall time spent and the
+/// windows so far. (The state at the start is the fresh domain's, made
+/// again alike.)
+const STATE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/target/long-run.state");
+
+struct Progress {
+    done: usize,
+    wall_s: f64,
+    windows: Vec<Window>,
+}
+
+/// Fingerprint of the running test binary (FNV-1a): a saved run goes on only
+/// on the code that began it.
+fn build_print() -> u64 {
+    let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
+    exe.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+fn save(d: &Domain, p: &Progress, build: u64) {
+    let mut out = Vec::new();
+    out.extend_from_slice(&build.to_le_bytes());
+    out.extend_from_slice(&(p.done as u64).to_le_bytes());
+    out.extend_from_slice(&p.wall_s.to_le_bytes());
+    out.extend_from_slice(&(p.windows.len() as u64).to_le_bytes());
+    for v in p.windows.iter().flat_map(Window::fields) {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    d.save_state(&mut out).unwrap();
+    let tmp = format!("{STATE}.tmp");
+    std::fs::write(&tmp, &out).unwrap();
+    std::fs::rename(&tmp, STATE).unwrap();
+}
+
+/// The saved progress, with the domain taken up; `None` without a saved run.
+fn resume(d: &mut Domain, build: u64) -> Option<Progress> {
+    let bytes = std::fs::read(STATE).ok()?;
+    let word = |i: usize| u64::from_le_bytes(bytes[8 * i..8 * i + 8].try_into().unwrap());
+    assert_eq!(
+        word(0),
+        build,
+        "{STATE} was saved by another build of this test; delete it to start over"
+    );
+    let value = |i: usize| f64::from_bits(word(i));
+    let windows = word(3) as usize;
+    let windows: Vec<Window> = (0..windows)
+        .map(|k| {
+            let f = |j: usize| value(4 + 5 * k + j);
+            Window {
+                sim_time: f(0),
+                mean_density: f(1),
+                min_density: f(2),
+                max_density: f(3),
+                peak_speed: f(4),
+            }
+        })
+        .collect();
+    let header = 8 * (4 + 5 * windows.len());
+    d.restore_state(&mut &bytes[header..]).unwrap();
+    Some(Progress {
+        done: word(1) as usize,
+        wall_s: value(2),
+        windows,
+    })
+}
+
+fn write_series(windows: &[Window]) {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/target/long-run.tsv");
+    let mut out = std::fs::File::create(path).unwrap();
+    writeln!(
+        out,
+        "substeps\tsim_time_s\tmean_density\tmin_density\tmax_density\tpeak_speed_mps"
+    )
+    .unwrap();
+    for (i, w) in windows.iter().enumerate() {
+        writeln!(
+            out,
+            "{}\t{:.3}\t{:.7}\t{:.7}\t{:.7}\t{:.4}",
+            (i + 1) * WINDOW,
+            w.sim_time,
+            w.mean_density,
+            w.min_density,
+            w.max_density,
+            w.peak_speed
+        )
+        .unwrap();
+    }
+}
+
 #[test]
 #[ignore = "about 2.6 hours: cargo test --release --test long_run -- --ignored --nocapture"]
 fn pine_holds_mass_density_and_speed_over_100000_substeps() {
@@ -69,25 +180,37 @@ fn pine_holds_mass_density_and_speed_over_100000_substeps() {
     let start = d.stats();
     let rest = d.config().rest_density_kgm3;
     let particles = start.sph_particles + start.inflow_particles + start.lid_particles;
-    let clock = std::time::Instant::now();
     let substeps = std::env::var("WINDSPH_LONG_RUN_SUBSTEPS")
         .map_or(SUBSTEPS, |s| s.parse().expect("WINDSPH_LONG_RUN_SUBSTEPS"));
     assert!(substeps >= (SPIN_UP + 3) * WINDOW, "{substeps} substeps");
-    // Written as the run goes, so that a run cut short still leaves its series.
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/target/long-run.tsv");
-    let mut out = std::fs::File::create(path).unwrap();
-    writeln!(
-        out,
-        "substeps\tsim_time_s\tmean_density\tmin_density\tmax_density\tpeak_speed_mps"
-    )
-    .unwrap();
-
-    let mut windows = Vec::with_capacity(substeps / WINDOW);
+    let build = build_print();
+    let mut progress = match resume(&mut d, build) {
+        Some(p) => {
+            eprintln!(
+                "going on from substep {} (t = {:.0} s, {:.0} s wall so far), saved in {STATE}",
+                p.done,
+                d.stats().sim_time_s,
+                p.wall_s
+            );
+            p
+        }
+        None => Progress {
+            done: 0,
+            wall_s: 0.0,
+            windows: Vec::with_capacity(substeps / WINDOW),
+        },
+    };
+    assert!(
+        progress.done <= substeps,
+        "{STATE} is past {substeps} substeps"
+    );
+    let clock = std::time::Instant::now();
+    let wall = |p: &Progress| p.wall_s + clock.elapsed().as_secs_f64();
     let mut w = Window {
         min_density: f64::MAX,
         ..Window::default()
     };
-    for k in 1..=substeps {
+    for k in progress.done + 1..=substeps {
         d.substep(1.0).unwrap();
         if k % EVERY != 0 {
             continue;
@@ -109,27 +232,30 @@ fn pine_holds_mass_density_and_speed_over_100000_substeps() {
         w.peak_speed = w.peak_speed.max(s.max_speed_mps);
         if k % WINDOW == 0 {
             w.sim_time = s.sim_time_s;
-            writeln!(
-                out,
-                "{k}\t{:.3}\t{:.7}\t{:.7}\t{:.7}\t{:.4}",
-                w.sim_time, w.mean_density, w.min_density, w.max_density, w.peak_speed
-            )
-            .unwrap();
-            out.flush().unwrap();
-            windows.push(w);
+            progress.windows.push(w);
             w = Window {
                 min_density: f64::MAX,
                 ..Window::default()
             };
+            // Written as the run goes, so that a run cut short still leaves
+            // its series and can go on.
+            write_series(&progress.windows);
+            let saved = Progress {
+                done: k,
+                wall_s: wall(&progress),
+                windows: progress.windows.clone(),
+            };
+            save(&d, &saved, build);
             if k % (10 * WINDOW) == 0 {
                 eprintln!(
                     "substep {k}: t = {:.0} s, {:.0} s wall",
-                    s.sim_time_s,
-                    clock.elapsed().as_secs_f64()
+                    s.sim_time_s, saved.wall_s
                 );
             }
         }
     }
+    let _ = std::fs::remove_file(STATE);
+    let windows = progress.windows.clone();
     assert!(min_clearance(&d) >= 0.0, "a particle is below the terrain");
 
     println!("| substeps | sim time (s) | mean density (kg/m³) | density range | fastest (m/s) |");
@@ -174,7 +300,7 @@ fn pine_holds_mass_density_and_speed_over_100000_substeps() {
         b * (peaks.len() - 1) as f64,
         se * (peaks.len() - 1) as f64,
         peaks.len(),
-        clock.elapsed().as_secs_f64()
+        wall(&progress)
     );
     assert!(
         drift < 1e-3,
