@@ -149,9 +149,15 @@ typedef struct WsphSample {
   // Air velocity, m/s ENU.
   float wind_mps[3];
   float density_kgm3;
-  // Local turbulence intensity, m/s; 0 when not modelled.
+  // Local turbulence intensity, m/s: the kernel-weighted RMS of the
+  // resolved particle velocities about the local linear wind field,
+  // corrected for the degrees of freedom of the fit (random motion of RMS
+  // σ per axis reads √(3)·σ). 0 outside the particles (GLOBAL,
+  // BELOW_GROUND) and where the neighbours do not span the space.
   float turbulence_mps;
-  // d wind_i / d x_j, row-major; 0 when not modelled.
+  // d wind_i / d x_j in 1/s, ENU, row-major (gradient[3*i + j]): the
+  // first-order corrected SPH gradient, exact for a linear wind field.
+  // 0 outside the particles; in 2D the y row and column are 0.
   float gradient[9];
   // WSPH_SOURCE_*.
   uint32_t source;

@@ -333,6 +333,11 @@ impl Sim {
 
 #[cfg(test)]
 impl Domain {
+    /// The simulation state, to impose a flow.
+    pub(crate) fn sim_mut(&mut self) -> Option<&mut Sim> {
+        self.sim.as_mut()
+    }
+
     /// Makes the velocity of the first SPH particle NaN, as a numerical
     /// failure would; false when there is none.
     pub(crate) fn poison(&mut self) -> bool {

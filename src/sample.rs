@@ -8,10 +8,44 @@
 //! that is never below it; a point some height above the terrain is read at
 //! that height above the fluid's ground, so that the air next to a steep
 //! face is the fluid's air next to its ground.
+//!
+//! The wind's gradient is the first-order corrected SPH gradient (Bonet and
+//! Lok 1999) about the Shepard means at the point, v̄ = Σ W_j v_j / Σ W_j and
+//! x̄ = Σ W_j x_j / Σ W_j:
+//!
+//! ```text
+//! G = [Σ V_j (v_j − v̄) ⊗ ∇W(x − x_j)] · [Σ V_j (x_j − x̄) ⊗ ∇W(x − x_j)]⁻¹
+//! ```
+//!
+//! with V_j = m/ρ_j and the poly6 kernel's gradient. For any linear field
+//! v_j − v̄ = G₀(x_j − x̄), so G = G₀ exactly, whatever the particles'
+//! arrangement, next to the ground too, where the support is one-sided.
+//!
+//! The turbulence intensity is what the resolved flow does at the kernel's
+//! scale beyond a linear field: the kernel-weighted RMS of the neighbours'
+//! velocities about their weighted least-squares linear fit F,
+//!
+//! ```text
+//! σ = √( Σ W_j |v_j − v̄ − F(x_j − x̄)|² / (Σ W_j − Σ W_j²/Σ W_j − tr(S⁻¹S₂)) )
+//! ```
+//!
+//! in m/s, with S = Σ W_j (x_j − x̄)(x_j − x̄)ᵀ and S₂ the same with W_j².
+//! The denominator gives back what the fit absorbs, so that independent
+//! random velocities of RMS σ₀ per axis read √3·σ₀ on average (√2·σ₀ in
+//! 2D): σ is √(2k) of the motion at the kernel's scale, k its kinetic
+//! energy per unit mass. A uniform wind, a shear or a steady speed-up read
+//! 0; what is left in a steady flow is the particles' own noise. It is read
+//! from one state, not filtered in time, and resolves only motion of the
+//! kernel's size (2 spacings): docs/physics.md, "Samples".
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
-use glam::{DVec3, Vec2, Vec3};
+use glam::{DVec3, Mat3, Vec2, Vec3};
+
+/// Below this determinant of the correction matrix (≈ 1 for a full
+/// support, about 0.5 next to the ground) the neighbours do not span the
+/// space: the gradient and the turbulence are reported as 0.
+const MIN_CORRECTION_DET: f32 = 0.05;
 
 /// Where a sample's value came from.
 #[repr(u32)]
@@ -32,9 +66,14 @@ pub enum Source {
 pub struct Sample {
     pub wind: Vec3,
     pub density: f32,
-    /// Local turbulence intensity, m/s; 0 while not modelled.
+    /// Local turbulence intensity, m/s: the RMS of the resolved velocities
+    /// about the local linear field (module documentation). 0 outside the
+    /// particles (`Global`, `BelowGround`).
     pub turbulence: f32,
-    /// d wind_i / d x_j, row-major; 0 while not modelled.
+    /// d wind_i / d x_j, row-major, 1/s, ENU: `gradient[3 * i + j]` is the
+    /// rate of change of wind component i along axis j (module
+    /// documentation). 0 outside the particles; in 2D the y row and column
+    /// are 0.
     pub gradient: [f32; 9],
     pub source: Source,
 }
@@ -114,21 +153,24 @@ impl Domain {
             return Ok(global);
         }
         let f = &sim.fluid;
-        let h2 = sim.params.kernels.h2;
+        let k = sim.params.kernels;
         // Weights (h² − r²)³, poly6 without its constant, which cancels;
         // zero beyond the support, so every candidate adds without a branch.
-        let (mut sw, mut sr, mut sv) = (0.0f32, 0.0f32, Vec3::ZERO);
+        // Positions relative to the point.
+        let (mut sw, mut sr, mut sv, mut sx) = (0.0f32, 0.0f32, Vec3::ZERO, Vec3::ZERO);
         f.grid.for_each_range(local, |range| {
             for j in range {
-                let d = (h2 - (local - f.pos[j]).length_squared()).max(0.0);
+                let r = f.pos[j] - local;
+                let d = (k.h2 - r.length_squared()).max(0.0);
                 let w = d * d * d;
                 sw += w;
                 sr += w * f.density[j];
                 sv += f.vel[j] * w;
+                sx += r * w;
             }
         });
         // No particle (next to none) within the support: the global wind.
-        if sw <= 1e-6 * h2 * h2 * h2 {
+        if sw <= 1e-6 * k.h2 * k.h2 * k.h2 {
             return Ok(global);
         }
         let source = if sim.region.inside(rel) {
@@ -136,12 +178,126 @@ impl Domain {
         } else {
             Source::Inflow
         };
+        let (mean_v, mean_x) = (sv / sw, sx / sw);
+        let (gradient, turbulence) = linear_part(sim, local, mean_v, mean_x);
+        let g = gradient.to_cols_array();
         Ok(Sample {
-            wind: sv / sw,
+            wind: mean_v,
             density: sr / sw,
+            turbulence,
+            // Column-major to row-major.
+            gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]],
             source,
-            ..global
         })
+    }
+}
+
+/// The corrected gradient at `local` and the turbulence intensity (module
+/// documentation), from the Shepard means of the velocity and of the position
+/// relative to `local`. Zero where the neighbours do not span the space.
+fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3) -> (Mat3, f32) {
+    let f = &sim.fluid;
+    let p = sim.params;
+    let k = p.kernels;
+    // With d = (h² − r²)/h², the poly6 weight is K h⁶ d³ and its gradient at
+    // the point 6K h⁴ d² r_j (r_j = x_j − x). The SPH sums take V_j times
+    // that with the volume m/ρ0 for every particle: any weights that are the
+    // same in both of the gradient's sums keep it exact for a linear field,
+    // the volumes differ by well under 1%, and so the correction matrix is
+    // ≈ 1 for a full support.
+    let scale = 6.0 * k.poly6(0.0) / k.h2 * p.mass / p.rho0;
+    let outer = |a: Vec3, b: Vec3| Mat3::from_cols(a * b.x, a * b.y, a * b.z);
+    // The corrected SPH gradient's sums (a, m), and the weighted least-squares
+    // fit's: covariances of velocity and position (c), of position (s), and
+    // what the fit's degrees of freedom take (s2, sw, sw2).
+    let (mut a, mut m, mut c) = (Mat3::ZERO, Mat3::ZERO, Mat3::ZERO);
+    let (mut s, mut s2) = (Symmetric::default(), Symmetric::default());
+    let (mut sw, mut sw2) = (0.0f32, 0.0f32);
+    f.grid.for_each_range(local, |range| {
+        for j in range {
+            let r = f.pos[j] - local;
+            let d = (k.h2 - r.length_squared()) / k.h2;
+            // Unlike the means' short sums, these are long enough that the
+            // candidates beyond the support (about half) are worth skipping.
+            if d <= 0.0 {
+                continue;
+            }
+            let (dv, dx) = (f.vel[j] - mean_v, r - mean_x);
+            let gw = r * (d * d);
+            a += outer(dv, gw);
+            m += outer(dx, gw);
+            let w = d * d * d;
+            c += outer(dv, dx * w);
+            s.add(dx, w);
+            s2.add(dx, w * w);
+            sw += w;
+            sw2 += w * w;
+        }
+    });
+    let (a, mut m) = (a * scale, m * scale);
+    let (mut s, s2) = (s.matrix(), s2.matrix());
+    if sim.two_d() {
+        // The slice has no y extent: the y row and column stay 0.
+        m.y_axis.y = 1.0;
+        s.y_axis.y = sw;
+    }
+    let det = m.determinant();
+    if det.is_nan() || det <= MIN_CORRECTION_DET {
+        return (Mat3::ZERO, 0.0);
+    }
+    let gradient = a * m.inverse();
+    // Turbulence: the weighted RMS about the least-squares linear field,
+    // whose residuals would otherwise read random motion low by the share of
+    // it the fit absorbs. For independent velocities of equal variance σ²,
+    // E[Σ w e²] = σ² (Σw − Σw²/Σw − tr(S⁻¹ S₂)) exactly.
+    let s_inv = s.inverse();
+    let fit = c * s_inv;
+    let dof = sw - sw2 / sw - trace(s_inv * s2);
+    let mut sq = 0.0f32;
+    f.grid.for_each_range(local, |range| {
+        for j in range {
+            let r = f.pos[j] - local;
+            let d = (k.h2 - r.length_squared()) / k.h2;
+            if d > 0.0 {
+                let e = f.vel[j] - mean_v - fit * (r - mean_x);
+                sq += d * d * d * e.length_squared();
+            }
+        }
+    });
+    if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
+        return (gradient, 0.0);
+    }
+    (gradient, (sq / dof).sqrt())
+}
+
+fn trace(m: Mat3) -> f32 {
+    m.x_axis.x + m.y_axis.y + m.z_axis.z
+}
+
+/// A symmetric 3×3 sum Σ w x xᵀ, its six distinct entries.
+#[derive(Default)]
+struct Symmetric([f32; 6]);
+
+impl Symmetric {
+    #[inline(always)]
+    fn add(&mut self, x: Vec3, w: f32) {
+        let wx = x * w;
+        let e = &mut self.0;
+        e[0] += wx.x * x.x;
+        e[1] += wx.x * x.y;
+        e[2] += wx.x * x.z;
+        e[3] += wx.y * x.y;
+        e[4] += wx.y * x.z;
+        e[5] += wx.z * x.z;
+    }
+
+    fn matrix(&self) -> Mat3 {
+        let e = self.0;
+        Mat3::from_cols(
+            Vec3::new(e[0], e[1], e[2]),
+            Vec3::new(e[1], e[3], e[4]),
+            Vec3::new(e[2], e[4], e[5]),
+        )
     }
 }
 
@@ -245,5 +401,183 @@ impl Domain {
             out.mean_wind = (wind_sum / area).as_vec3();
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Config, Dim, HeightField, Set};
+
+    /// Flat ground at 0 m; 10 m spacing, the region 200 m across and high,
+    /// the SPH particles displaced by up to 3 m so that the lattice's
+    /// symmetry helps nothing.
+    fn domain(dim: Dim) -> Domain {
+        let mut cfg = Config::default();
+        cfg.dim = dim;
+        cfg.particle_spacing_m = 10.0;
+        cfg.half_extent_x_m = 100.0;
+        cfg.half_extent_y_m = 100.0;
+        cfg.height_m = 200.0;
+        let mut d = Domain::new(cfg).unwrap();
+        let flat = HeightField::new(vec![0.0; 4], 2, 2, 4000.0, 4000.0, -2000.0, -2000.0);
+        d.load_heightmap(flat.unwrap()).unwrap();
+        d.perturb(3.0, 7).unwrap();
+        d
+    }
+
+    /// Sets every particle's velocity to `field` of its local position.
+    fn impose(d: &mut Domain, field: impl Fn(Vec3, usize) -> Vec3) {
+        let sim = d.sim_mut().unwrap();
+        let f = &mut sim.fluid;
+        for i in 0..f.len() {
+            f.vel[i] = field(f.pos[i], i);
+        }
+    }
+
+    fn norm(g: &[f32; 9]) -> f32 {
+        g.iter().map(|v| v * v).sum::<f32>().sqrt()
+    }
+
+    /// Points inside the SPH region, from 5 m above the ground (a one-sided
+    /// support) to the middle of the column.
+    fn points(dim: Dim) -> Vec<DVec3> {
+        let ys: &[f64] = if dim == Dim::Two {
+            &[0.0]
+        } else {
+            &[-30.0, 0.0, 25.0]
+        };
+        let mut out = Vec::new();
+        for &x in &[-40.0, -5.0, 33.0] {
+            for &y in ys {
+                for &z in &[5.0, 12.0, 47.0, 100.0] {
+                    out.push(DVec3::new(x, y, z));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_gradient_of_a_linear_shear_flow_is_exact() {
+        for dim in [Dim::Three, Dim::Two] {
+            let mut d = domain(dim);
+            // A shear with a vertical gradient, a rotation and a strain, up to
+            // 0.05 1/s (a 10 m/s change over 200 m), about a 12 m/s wind.
+            let mut g0 = [0.04, -0.02, 0.05, 0.03, 0.01, -0.04, -0.015, 0.025, 0.02];
+            if dim == Dim::Two {
+                for (i, v) in g0.iter_mut().enumerate() {
+                    if i / 3 == 1 || i % 3 == 1 {
+                        *v = 0.0;
+                    }
+                }
+            }
+            let base = Vec3::new(12.0, if dim == Dim::Two { 0.0 } else { -3.0 }, 0.5);
+            let field = |x: Vec3| {
+                let r = [x.x, x.y, x.z];
+                let row = |i: usize| (0..3).map(|j| g0[3 * i + j] * r[j]).sum::<f32>();
+                base + Vec3::new(row(0), row(1), row(2))
+            };
+            impose(&mut d, |x, _| field(x));
+            for p in points(dim) {
+                let s = d.sample(p).unwrap();
+                assert_eq!(s.source, Source::Sph, "{dim:?} {p}");
+                let err: [f32; 9] = std::array::from_fn(|i| s.gradient[i] - g0[i]);
+                // The issue's bound: exact within 5% of the gradient's size.
+                assert!(
+                    norm(&err) < 0.05 * norm(&g0),
+                    "{dim:?} at {p}: gradient {:?}, imposed {g0:?}",
+                    s.gradient
+                );
+                // Nothing but the linear field: no turbulence (f32 rounding
+                // of 12 m/s is some 1e-6 m/s).
+                assert!(
+                    s.turbulence < 1e-3,
+                    "{dim:?} at {p}: turbulence {}",
+                    s.turbulence
+                );
+                // The Shepard wind itself is the field at the weighted mean
+                // position, within a fraction of the spacing.
+                assert!((s.wind - field(d.sim().unwrap().to_local(p))).length() < 0.05 * 10.0);
+            }
+            // Outside the particles: no gradient, no turbulence.
+            let far = d.sample(DVec3::new(0.0, 0.0, 1000.0)).unwrap();
+            assert_eq!(
+                (far.source, far.gradient, far.turbulence),
+                (Source::Global, [0.0; 9], 0.0)
+            );
+        }
+    }
+
+    #[test]
+    fn turbulence_reads_the_velocity_scale_of_random_motion() {
+        for dim in [Dim::Three, Dim::Two] {
+            let mut d = domain(dim);
+            let h = d.params().unwrap().kernels.h as f64;
+            // Points two supports apart, whose neighbours are disjoint, so
+            // that their readings are independent; above the ground's layer.
+            let ys: Vec<f64> = if dim == Dim::Two {
+                vec![0.0]
+            } else {
+                vec![-h, h]
+            };
+            let mut pts = Vec::new();
+            for x in [-1.5 * h, 0.5 * h] {
+                for &y in &ys {
+                    for z in [1.5 * h, 3.5 * h, 5.5 * h, 7.5 * h] {
+                        pts.push(DVec3::new(x, y, z));
+                    }
+                }
+            }
+            // Each SPH particle's velocity: 12 m/s plus a pseudo-random part
+            // of RMS 1 m/s per axis in use (uniform in ±√3 m/s), for several
+            // seeds.
+            let axes: f32 = if dim == Dim::Two { 2.0 } else { 3.0 };
+            let expected = axes.sqrt();
+            let hash = |i: usize, a: u64| {
+                let mut z = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ a;
+                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                ((z ^ (z >> 31)) as f64 / u64::MAX as f64 * 2.0 - 1.0) as f32 * 3f32.sqrt()
+            };
+            let sets: Vec<Set> = d.particles().unwrap().set.to_vec();
+            let mut readings = Vec::new();
+            for seed in 0..8u64 {
+                impose(&mut d, |_, i| {
+                    let y = if dim == Dim::Two {
+                        0.0
+                    } else {
+                        hash(i, 3 * seed + 2)
+                    };
+                    let noise = Vec3::new(hash(i, 3 * seed + 1), y, hash(i, 3 * seed + 3));
+                    Vec3::new(12.0, 0.0, 0.0)
+                        + if sets[i] == Set::Sph {
+                            noise
+                        } else {
+                            Vec3::ZERO
+                        }
+                });
+                for &p in &pts {
+                    let s = d.sample(p).unwrap();
+                    assert_eq!(s.source, Source::Sph, "{dim:?} {p}");
+                    readings.push(s.turbulence as f64);
+                }
+            }
+            let n = readings.len() as f64;
+            let mean = readings.iter().sum::<f64>() / n;
+            let var = readings.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let se = (var / n).sqrt();
+            println!(
+                "{dim:?}: turbulence {mean:.3} ± {se:.3} m/s ({n} readings) for {expected:.3} m/s of noise"
+            );
+            // Unbiased: within three standard errors of the noise's RMS. The
+            // readings are many enough for that to catch the fit's share left
+            // in (some 15% low in 3D, 25% in 2D).
+            assert!(se < 0.04 * expected as f64, "{dim:?}: standard error {se}");
+            assert!(
+                (mean - expected as f64).abs() < 3.0 * se,
+                "{dim:?}: turbulence {mean} ± {se} m/s for noise of {expected} m/s"
+            );
+        }
     }
 }

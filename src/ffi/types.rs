@@ -168,9 +168,15 @@ pub struct WsphSample {
     /// Air velocity, m/s ENU.
     pub wind_mps: [f32; 3],
     pub density_kgm3: f32,
-    /// Local turbulence intensity, m/s; 0 when not modelled.
+    /// Local turbulence intensity, m/s: the kernel-weighted RMS of the
+    /// resolved particle velocities about the local linear wind field,
+    /// corrected for the degrees of freedom of the fit (random motion of RMS
+    /// σ per axis reads √(3)·σ). 0 outside the particles (GLOBAL,
+    /// BELOW_GROUND) and where the neighbours do not span the space.
     pub turbulence_mps: f32,
-    /// d wind_i / d x_j, row-major; 0 when not modelled.
+    /// d wind_i / d x_j in 1/s, ENU, row-major (gradient[3*i + j]): the
+    /// first-order corrected SPH gradient, exact for a linear wind field.
+    /// 0 outside the particles; in 2D the y row and column are 0.
     pub gradient: [f32; 9],
     /// WSPH_SOURCE_*.
     pub source: u32,
