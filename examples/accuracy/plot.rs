@@ -1,8 +1,9 @@
 //! A log-log line plot written as a PNG: axes with decade ticks, one line
-//! and labelled points per series, a legend. Text is the 8×8 public-domain
-//! bitmap font of `font8x8`; the file is written by the `png` crate.
+//! and labelled points per series, a legend.
 
-use font8x8::{UnicodeFonts, BASIC_FONTS};
+#[path = "../common/canvas.rs"]
+mod canvas;
+use canvas::Canvas;
 
 pub struct Series {
     pub name: String,
@@ -16,87 +17,6 @@ const COLOURS: [[u8; 3]; 4] = [
     [44, 160, 44],
     [148, 103, 189],
 ];
-
-struct Canvas {
-    w: usize,
-    h: usize,
-    rgb: Vec<u8>,
-}
-
-impl Canvas {
-    fn new(w: usize, h: usize) -> Canvas {
-        Canvas {
-            w,
-            h,
-            rgb: vec![255; w * h * 3],
-        }
-    }
-
-    fn dot(&mut self, x: i64, y: i64, c: [u8; 3]) {
-        if x >= 0 && y >= 0 && (x as usize) < self.w && (y as usize) < self.h {
-            let i = (y as usize * self.w + x as usize) * 3;
-            self.rgb[i..i + 3].copy_from_slice(&c);
-        }
-    }
-
-    fn line(&mut self, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: [u8; 3], width: i64) {
-        let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
-        for k in 0..=n {
-            let t = k as f64 / n as f64;
-            let (x, y) = (x0 + (x1 - x0) * t, y0 + (y1 - y0) * t);
-            for dx in 0..width {
-                for dy in 0..width {
-                    self.dot(
-                        x.round() as i64 + dx - width / 2,
-                        y.round() as i64 + dy - width / 2,
-                        c,
-                    );
-                }
-            }
-        }
-    }
-
-    fn square(&mut self, (x, y): (f64, f64), r: i64, c: [u8; 3]) {
-        for dx in -r..=r {
-            for dy in -r..=r {
-                self.dot(x.round() as i64 + dx, y.round() as i64 + dy, c);
-            }
-        }
-    }
-
-    /// Text with its top-left corner at (x, y); `vertical` runs it upward.
-    fn text(&mut self, x: i64, y: i64, s: &str, c: [u8; 3], vertical: bool) {
-        for (k, ch) in s.chars().enumerate() {
-            let glyph = BASIC_FONTS
-                .get(ch)
-                .or_else(|| BASIC_FONTS.get('?'))
-                .unwrap();
-            for (row, bits) in glyph.iter().enumerate() {
-                for col in 0..8 {
-                    if bits & (1 << col) != 0 {
-                        let (u, v) = (k as i64 * 8 + col, row as i64);
-                        if vertical {
-                            self.dot(x + v, y - u, c);
-                        } else {
-                            self.dot(x + u, y + v, c);
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    fn png(&self) -> Vec<u8> {
-        let mut out = Vec::new();
-        let mut enc = png::Encoder::new(&mut out, self.w as u32, self.h as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().expect("PNG header");
-        writer.write_image_data(&self.rgb).expect("PNG data");
-        writer.finish().expect("PNG end");
-        out
-    }
-}
 
 /// Decades (and the 2 and 5 between them) spanning [lo, hi].
 fn ticks(lo: f64, hi: f64) -> Vec<f64> {
