@@ -13,6 +13,8 @@
 //!   --spacing M         particle spacing (default 20)
 //!   --half-extent M     half width of the region (default 750)
 //!   --height M          column height (default 300)
+//!   --alpha A           viscosity_alpha (default: the library's, 0.2)
+//!   --boundary-layer    the atmospheric boundary layer (flag BOUNDARY_LAYER)
 //!   --agl M             height above ground of the map (default 50)
 //!   --section DEG       the section's direction, degrees from north (default: along the wind)
 //!   --range MPS         the map's colour range ±MPS (default: the 99th percentile of |w|)
@@ -25,7 +27,9 @@
 //! ```
 //!
 //! The defaults are the `pine` reference scene; `docs/img/pine-updraft.png`
-//! and `docs/img/pine-section.png` are its output. Progress goes to stderr.
+//! and `docs/img/pine-section.png` are its output. Progress goes to stderr;
+//! stdout gets the mean turbulence intensity 30–100 m above ground in bands
+//! 200–550 m downwind and upwind of the centre.
 
 #[path = "../common/canvas.rs"]
 mod canvas;
@@ -45,6 +49,8 @@ struct Options {
     spacing: f64,
     half_extent: f64,
     height: f64,
+    alpha: Option<f64>,
+    boundary_layer: bool,
     agl: f64,
     section_deg: Option<f64>,
     range: Option<f64>,
@@ -67,6 +73,8 @@ fn parse() -> Result<Options, String> {
         spacing: 20.0,
         half_extent: 750.0,
         height: 300.0,
+        alpha: None,
+        boundary_layer: false,
         agl: 50.0,
         section_deg: None,
         range: None,
@@ -97,6 +105,8 @@ fn parse() -> Result<Options, String> {
             "--half-extent" => o.half_extent = number(value()?)?,
             "--height" => o.height = number(value()?)?,
             "--agl" => o.agl = number(value()?)?,
+            "--alpha" => o.alpha = Some(number(value()?)?),
+            "--boundary-layer" => o.boundary_layer = true,
             "--section" => o.section_deg = Some(number(value()?)?),
             "--range" => o.range = Some(number(value()?)?),
             "--pixel" => o.pixel = number(value()?)?,
@@ -152,6 +162,12 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
     // As in the `pine` tests: the crest speed-up stays below 1.25 times the
     // wind, which keeps the Mach number near 0.1 at fewer substeps.
     cfg.max_wind_mps = (1.25 * o.wind).max(1.0);
+    if let Some(alpha) = o.alpha {
+        cfg.viscosity_alpha = alpha;
+    }
+    if o.boundary_layer {
+        cfg.flags = cfg.flags.with(windsph::Flags::BOUNDARY_LAYER, true);
+    }
     let mut d = Domain::new(cfg)?;
     d.load_heightmap_file(&o.dem)?;
     let c = d.geo_to_local(o.lat, o.lon, 0.0)?;
@@ -219,6 +235,7 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
         d.stats().sim_time_s
     );
     let section_deg = o.section_deg.unwrap_or(o.from_deg + 180.0);
+    bands(&d, o)?;
     let map = updraft_map(&d, o, &title, section_deg)?;
     let path = format!("{}-updraft.png", o.out);
     std::fs::write(&path, map)?;
@@ -227,6 +244,50 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
     let path = format!("{}-section.png", o.out);
     std::fs::write(&path, section)?;
     eprintln!("render: wrote {path}");
+    Ok(())
+}
+
+/// Prints the mean turbulence intensity and vertical wind over a band
+/// 30–100 m above ground, 200–550 m downwind of the centre (the lee of a
+/// ridge there) and as far upwind, 800 m across the wind, a point every
+/// 50 m along and across and 10 m up.
+fn bands(d: &Domain, o: &Options) -> windsph::Result<()> {
+    let c = d.center().unwrap();
+    let toward = -bearing(o.from_deg);
+    let across = DVec2::new(-toward.y, toward.x);
+    let band = |from: f64, to: f64| -> windsph::Result<(f64, f64, usize)> {
+        let mut points = Vec::new();
+        for a in 0..=((to - from) / 50.0).round() as usize {
+            for k in -8..=8 {
+                let p = c + toward * (from + 50.0 * a as f64) + across * (50.0 * k as f64);
+                let g = d.terrain_height(p.x, p.y)?;
+                for z in 0..8 {
+                    points.push(DVec3::new(p.x, p.y, g + 30.0 + 10.0 * z as f64));
+                }
+            }
+        }
+        let s: Vec<_> = d
+            .sample_batch(&points)?
+            .into_iter()
+            .filter(|s| s.source == Source::Sph)
+            .collect();
+        let n = s.len().max(1) as f64;
+        Ok((
+            s.iter().map(|s| s.turbulence as f64).sum::<f64>() / n,
+            s.iter().map(|s| s.wind.z as f64).sum::<f64>() / n,
+            s.len(),
+        ))
+    };
+    let (lee, up) = (band(200.0, 550.0)?, band(-550.0, -200.0)?);
+    println!(
+        "30-100 m above ground, 200-550 m downwind of the centre: turbulence {:.3} m/s, w {:+.2} m/s ({} points)",
+        lee.0, lee.1, lee.2
+    );
+    println!(
+        "30-100 m above ground, 200-550 m upwind of the centre:   turbulence {:.3} m/s, w {:+.2} m/s ({} points)",
+        up.0, up.1, up.2
+    );
+    println!("lee over upwind turbulence: {:.2}", lee.0 / up.0);
     Ok(())
 }
 
