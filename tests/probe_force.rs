@@ -3,7 +3,9 @@
 //! with its wing tips either side of the lift band's edge by the crest, the
 //! windward tip in rising air and the other in sinking air. The probes feel a
 //! rolling moment that lifts the windward wing, of the size that the two
-//! tips' own samples give through the drag law.
+//! tips' own samples give through the drag law; the gradient at the centre
+//! gives the gust roll rate of the same sense (README, "What a sample
+//! holds").
 
 mod common;
 
@@ -80,4 +82,16 @@ fn a_wing_in_the_lift_band_rolls_the_glider_away_from_it() {
     }
     let mean = (winds[0] + winds[1]) / 2.0;
     assert!((f.mean_wind - mean).length() < 1e-5);
+
+    // The same from the gradient at the centre, as the README has a flight
+    // model take it: in body axes (x forward = north, y right = east, z
+    // down), p_gust = ∂w/∂y, positive here, so that the aerodynamic roll
+    // rate p − p_gust is that of the windward (left) wing going down into
+    // the air: the roll damping lifts it, as the probes' moment does.
+    let g = d.sample(reference).unwrap().gradient;
+    let dw_up_dx = g[3 * 2] as f64; // ∂w_up/∂x_east
+    let p_gust = -dw_up_dx; // ∂w_down/∂y_right
+    let across = (down - up) as f64 / (2.0 * half_span);
+    println!("p_gust {p_gust:+.4} 1/s; the tips' difference over the span {across:+.4} 1/s");
+    assert!(p_gust > 0.0, "p_gust {p_gust}");
 }
