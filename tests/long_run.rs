@@ -9,12 +9,12 @@
 //! the spin-up and three windows).
 //!
 //! The run is longer than one sitting, so it saves itself at the end of every
-//! window to `target/long-run.state` ([`windsph::Domain::save_state`] and the
-//! windows so far) and, started again, goes on from there to the bit
-//! (tests/checkpoint.rs). A state saved by another build is refused rather
-//! than continued on other code: delete the file to start over. Keep the
-//! test binary (`target/release/deps/long_run-…`) to go on after the sources
-//! change; the file is deleted when the run completes.
+//! window to `data/long-run.state` ([`windsph::Domain::save_state`] and the
+//! windows so far), committed between sittings, and, started again, goes on
+//! from there to the bit (tests/checkpoint.rs). A state saved from other
+//! sources or by another compiler is refused rather than continued on other
+//! code: delete the file to start over. The file is deleted when the run
+//! completes.
 //!
 //! It holds the mass and the particle count exactly, keeps the mean density
 //! from drifting by more than 0.1% of rest once the flow has spun up, and
@@ -83,7 +83,9 @@ impl Window {
 /// build that wrote it, the substeps done, the wall time spent and the
 /// windows so far. (The state at the start is the fresh domain's, made
 /// again alike.)
-const STATE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/target/long-run.state");
+/// It is kept in the repository, beside the scene's DEM, so that a fresh
+/// checkout goes on where the last sitting stopped.
+const STATE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/long-run.state");
 
 struct Progress {
     done: usize,
@@ -91,11 +93,45 @@ struct Progress {
     windows: Vec<Window>,
 }
 
-/// Fingerprint of the running test binary (FNV-1a): a saved run goes on only
-/// on the code that began it.
+/// Fingerprint (FNV-1a) of what decides the substeps' arithmetic: the
+/// library's sources (whole-line comments left out), the manifest and lock
+/// file, and the compiler. A saved run goes on only on the code that began
+/// it; the same sources rebuilt on a fresh checkout go on, as
+/// tests/checkpoint.rs shows the continuation exact across processes and
+/// thread counts. (The scene's configuration and terrain are checked by
+/// [`Domain::restore_state`] itself.)
 fn build_print() -> u64 {
-    let exe = std::fs::read(std::env::current_exe().unwrap()).unwrap();
-    exe.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    let mut dirs = vec![root.join("src")];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else if path.extension().map_or(false, |e| e == "rs") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let mut bytes = std::process::Command::new("rustc")
+        .arg("-vV")
+        .output()
+        .expect("rustc -vV")
+        .stdout;
+    for f in &files {
+        bytes.extend_from_slice(f.strip_prefix(root).unwrap().to_string_lossy().as_bytes());
+        let text = std::fs::read_to_string(f).unwrap();
+        for line in text.lines().filter(|l| !l.trim_start().starts_with("//")) {
+            bytes.extend_from_slice(line.as_bytes());
+            bytes.push(b'\n');
+        }
+    }
+    for f in ["build.rs", "Cargo.toml", "Cargo.lock"] {
+        bytes.extend_from_slice(&std::fs::read(root.join(f)).unwrap());
+    }
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })
 }
@@ -122,7 +158,7 @@ fn resume(d: &mut Domain, build: u64) -> Option<Progress> {
     assert_eq!(
         word(0),
         build,
-        "{STATE} was saved by another build of this test; delete it to start over"
+        "{STATE} was saved from other sources or by another compiler; delete it to start over"
     );
     let value = |i: usize| f64::from_bits(word(i));
     let windows = word(3) as usize;
@@ -171,7 +207,7 @@ fn write_series(windows: &[Window]) {
 }
 
 #[test]
-#[ignore = "about 2.6 hours: cargo test --release --test long_run -- --ignored --nocapture"]
+#[ignore = "about 3.7 hours on two cores: cargo test --release --test long_run -- --ignored --nocapture"]
 fn pine_holds_mass_density_and_speed_over_100000_substeps() {
     let mut cfg = Config::default();
     cfg.height_m = 300.0;
