@@ -15,6 +15,7 @@
 //!   --height M          column height (default 300)
 //!   --alpha A           viscosity_alpha (default: the library's, 0.2)
 //!   --boundary-layer    the atmospheric boundary layer (flag BOUNDARY_LAYER)
+//!   --no-slip           a no-slip wall (default: free slip)
 //!   --agl M             height above ground of the map (default 50)
 //!   --section DEG       the section's direction, degrees from north (default: along the wind)
 //!   --range MPS         the map's colour range ±MPS (default: the 99th percentile of |w|)
@@ -51,6 +52,7 @@ struct Options {
     height: f64,
     alpha: Option<f64>,
     boundary_layer: bool,
+    no_slip: bool,
     agl: f64,
     section_deg: Option<f64>,
     range: Option<f64>,
@@ -75,6 +77,7 @@ fn parse() -> Result<Options, String> {
         height: 300.0,
         alpha: None,
         boundary_layer: false,
+        no_slip: false,
         agl: 50.0,
         section_deg: None,
         range: None,
@@ -107,6 +110,7 @@ fn parse() -> Result<Options, String> {
             "--agl" => o.agl = number(value()?)?,
             "--alpha" => o.alpha = Some(number(value()?)?),
             "--boundary-layer" => o.boundary_layer = true,
+            "--no-slip" => o.no_slip = true,
             "--section" => o.section_deg = Some(number(value()?)?),
             "--range" => o.range = Some(number(value()?)?),
             "--pixel" => o.pixel = number(value()?)?,
@@ -167,6 +171,9 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
     }
     if o.boundary_layer {
         cfg.flags = cfg.flags.with(windsph::Flags::BOUNDARY_LAYER, true);
+    }
+    if o.no_slip {
+        cfg.wall = windsph::Wall::NoSlip;
     }
     let mut d = Domain::new(cfg)?;
     d.load_heightmap_file(&o.dem)?;
