@@ -80,11 +80,11 @@ impl Window {
 }
 
 /// Where the run saves itself, and what it saves besides the domain: the
-/// build that wrote it, the substeps done, the wall time spent and the
-/// windows so far. (The state at the start is the fresh domain's, made
-/// again alike.)
-/// It is kept in the repository, beside the scene's DEM, so that a fresh
-/// checkout goes on where the last sitting stopped.
+/// fingerprint of the code that wrote it ([`build_print`]), the substeps
+/// done, the wall time spent and the windows so far. (The state at the start
+/// is the fresh domain's, made again alike.) It is kept in the repository,
+/// beside the scene's DEM, so that a fresh checkout goes on where the last
+/// sitting stopped.
 const STATE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/long-run.state");
 
 struct Progress {
