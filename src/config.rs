@@ -104,8 +104,9 @@ impl Flags {
     /// stress, and an eddy viscosity κ u* (z + z0) carries it up (see
     /// docs/physics.md). Free-slip walls only.
     pub const BOUNDARY_LAYER: Flags = Flags(1 << 4);
-    /// The fluid stands on the terrain as loaded instead of its envelope
-    /// ([`crate::HeightField::upper_envelope`], [`crate::Domain::fluid_ground`]):
+    /// The fluid stands on the terrain as loaded, steep faces and kinks
+    /// included, instead of the envelope it takes there
+    /// ([`crate::HeightField::fluid_envelope`], [`crate::Domain::fluid_ground`]):
     /// for studies of exact shapes. Slopes steeper than
     /// [`crate::terrain::MAX_FLUID_SLOPE`] and kinks sharper than the
     /// spacing then disturb the flow (docs/robustness.md).

@@ -16,6 +16,13 @@
 
 use super::HeightField;
 
+/// Turn of the ground's slope (rise over run) within one rounding
+/// half-width beyond which a kink is rounded: a curvature radius under two
+/// half-widths, six spacings, about three kernel supports. A smooth hill
+/// turns less (a 150 m Gaussian of 200 m half-width: a 133 m radius at its
+/// crest) and is left as it is.
+pub const KINK_SLOPE_TURN: f64 = 0.5;
+
 /// Steepest slope (rise over run, 26.6°) of the fluid's ground: one lattice
 /// column stands at most half a spacing above the next, so that their
 /// layers interleave rather than leave gaps.
@@ -64,6 +71,83 @@ impl HeightField {
         let (ox, oy) = self.origin();
         HeightField::new(h, cols, rows, cx, cy, ox, oy)
             .expect("an envelope of a valid grid is a valid grid")
+    }
+}
+
+impl HeightField {
+    /// The ground the fluid stands on: this surface where the lattice can
+    /// follow it, [`HeightField::upper_envelope`] where it cannot, and a
+    /// smooth blend between. The envelope is needed where the slope exceeds
+    /// `max_slope` (the slope-limited surface stands above the terrain) and
+    /// at kinks, where the slope turns by more than [`KINK_SLOPE_TURN`]
+    /// between points `radius_m` apart along a row or a column. That need is
+    /// dilated over the square of half-width `radius_m` and averaged over
+    /// the same square into a weight w from 0 to 1, and the ground is
+    /// terrain + w·(envelope − terrain), slope-limited once more (the
+    /// blend's own gradient can add to the slope where w turns).
+    ///
+    /// Rounding a smooth hill everywhere widens it by the dilation and
+    /// moves the fastest air upwind of its summit; here such a hill keeps
+    /// its shape exactly. Invariants as the envelope's: never below this
+    /// surface, slope at most `max_slope`, and equal to the envelope where
+    /// every point within `radius_m` needs it.
+    pub fn fluid_envelope(&self, max_slope: f64, radius_m: f64) -> HeightField {
+        let (cols, rows) = (self.cols(), self.rows());
+        let (cx, cy) = self.cell_size();
+        let g = self.heights();
+        let full = self.upper_envelope(max_slope, radius_m);
+        let mut limited = g.to_vec();
+        let (sx, sy) = ((max_slope * cx) as f32, (max_slope * cy) as f32);
+        lipschitz_envelope(&mut limited, cols, rows, sx, sy);
+        let at = |c: usize, r: usize| r * cols + c;
+        // Second differences over ±radius (at least one cell), as the turn
+        // of the slope across that span.
+        let kx = ((radius_m / cx).round() as usize).max(1);
+        let ky = ((radius_m / cy).round() as usize).max(1);
+        let turn = |c: usize, r: usize| -> f64 {
+            let mut t = 0.0f64;
+            if c >= kx && c + kx < cols {
+                let d = (g[at(c + kx, r)] as f64 - 2.0 * g[at(c, r)] as f64
+                    + g[at(c - kx, r)] as f64)
+                    / (kx as f64 * cx);
+                t = t.max(d.abs());
+            }
+            if r >= ky && r + ky < rows {
+                let d = (g[at(c, r + ky)] as f64 - 2.0 * g[at(c, r)] as f64
+                    + g[at(c, r - ky)] as f64)
+                    / (ky as f64 * cy);
+                t = t.max(d.abs());
+            }
+            t
+        };
+        let mut w = vec![0.0f32; g.len()];
+        for r in 0..rows {
+            for c in 0..cols {
+                let i = at(c, r);
+                // Heights to f32 rounding: the limited surface is the
+                // terrain wherever the slope bound holds.
+                let raised = limited[i] - g[i] > 1e-4 * g[i].abs().max(1.0);
+                if raised || turn(c, r) > KINK_SLOPE_TURN {
+                    w[i] = 1.0;
+                }
+            }
+        }
+        let (wx, wy) = ((radius_m / cx).floor() as usize, (radius_m / cy).floor() as usize);
+        window(&mut w, cols, rows, wx, wy, max_over);
+        window(&mut w, cols, rows, wx, wy, mean_over);
+        let mut h: Vec<f32> = g
+            .iter()
+            .zip(full.heights())
+            .zip(&w)
+            .map(|((&t, &e), &k)| if k >= 1.0 { e } else { t + k * (e - t) })
+            .collect();
+        lipschitz_envelope(&mut h, cols, rows, sx, sy);
+        for (v, &t) in h.iter_mut().zip(g) {
+            *v = v.max(t);
+        }
+        let (ox, oy) = self.origin();
+        HeightField::new(h, cols, rows, cx, cy, ox, oy)
+            .expect("a blend of valid grids is a valid grid")
     }
 }
 
@@ -254,6 +338,64 @@ mod tests {
         for (x, y) in [(200.0, 200.0), (400.0, 300.0), (500.0, 150.0)] {
             let raise = e.height(x, y) - plane.height(x, y);
             assert!((raise - 24.0).abs() < 1e-3, "({x}, {y}): raised {raise} m");
+        }
+    }
+
+    /// A hill whose slopes stay under the bound and whose crest turns
+    /// gently (a 100 m Gaussian of 200 m half-width: slope at most 0.43,
+    /// a 200 m curvature radius) is the fluid's ground exactly; the full
+    /// envelope would raise its flanks by up to slope × radius, 13 m here.
+    #[test]
+    fn a_smooth_hill_is_its_own_fluid_ground() {
+        let t = HeightField::from_fn(201, 201, 5.0, -500.0, -500.0, |x, y| {
+            100.0 * (-(x * x + y * y) / (200.0 * 200.0)).exp()
+        })
+        .unwrap();
+        let e = t.fluid_envelope(0.5, 30.0);
+        assert_eq!(e.heights(), t.heights());
+        let full = t.upper_envelope(0.5, 30.0);
+        let raised = full
+            .heights()
+            .iter()
+            .zip(t.heights())
+            .map(|(a, b)| a - b)
+            .fold(0.0f32, f32::max);
+        assert!(raised > 5.0, "the full envelope raises the hill by {raised} m");
+    }
+
+    /// Around an 85° cliff the fluid's ground is the full envelope (every
+    /// point within the radius needs it), away from it the noise-free
+    /// ground is left as it is, and the slope bound and the floor hold
+    /// everywhere, the blend included.
+    #[test]
+    fn a_cliff_gets_the_envelope_and_the_plain_beyond_keeps_its_height() {
+        let rise = 85f64.to_radians().tan();
+        let t = HeightField::from_fn(241, 5, 5.0, -600.0, 0.0, |x, _| {
+            (rise * (100.0 - x.abs())).clamp(0.0, 200.0)
+        })
+        .unwrap();
+        let (e, full) = (t.fluid_envelope(0.5, 30.0), t.upper_envelope(0.5, 30.0));
+        for x in [0.0, 60.0, 95.0, 150.0, 300.0] {
+            assert!(
+                (e.height(x, 10.0) - full.height(x, 10.0)).abs() < 1e-3,
+                "x {x}: {} against the envelope's {}",
+                e.height(x, 10.0),
+                full.height(x, 10.0)
+            );
+        }
+        // The ramp ends 400 m out from the cliff's edge (200 m at 0.5);
+        // beyond two radii more the plain is the terrain.
+        for x in [560.0, 590.0] {
+            assert_eq!(e.height(x, 10.0), t.height(x, 10.0), "x {x}");
+        }
+        let (g, h) = (t.heights(), e.heights());
+        for i in 0..g.len() {
+            assert!(h[i] >= g[i], "point {i}: {} under {}", h[i], g[i]);
+        }
+        for w in h.windows(2) {
+            // Along rows (the grid has 241 columns; the wrap between rows
+            // joins equal plain heights).
+            assert!((w[1] - w[0]).abs() <= 2.5 + 1e-4, "step {}", w[1] - w[0]);
         }
     }
 }
