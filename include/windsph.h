@@ -100,7 +100,11 @@ typedef struct WsphConfig {
   double half_extent_x_m;
   // Default 500 (ignored in 2D).
   double half_extent_y_m;
-  // Fluid column above the terrain, m (default 300).
+  // Depth of the column above the ground as seen from its top, m
+  // (default 300): the top is the terrain continued upward to this
+  // height as potential flow displaces a streamline (each wavelength λ
+  // lifts it by its amplitude times exp(−2π·height_m/λ)); over flat
+  // ground the column is this deep, over a hill narrower than it less.
   double height_m;
   // WSPH_WALL_FREE_SLIP (default) or WSPH_WALL_NO_SLIP.
   uint32_t wall;
@@ -185,10 +189,13 @@ typedef struct WsphForce {
 // Counters and extremes of a domain.
 typedef struct WsphStats {
   uint64_t sph_particles;
-  // Ring and lid (both frozen, moving with the global wind).
+  // Ring and lid (frozen, carrying the undisturbed flow), and the air
+  // that has left the region, on its way out of the footprint.
   uint64_t inflow_particles;
   uint64_t ghost_particles;
-  // SPH + inflow sets: constant for the domain's life, kg.
+  // SPH + inflow sets and the pool of parked particles that the ring's
+  // columns take from and return to as their depth changes: constant
+  // for the domain's life, kg.
   double total_mass_kg;
   double sim_time_s;
   // Substeps in the last wsph_domain_step call.

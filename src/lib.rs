@@ -50,4 +50,4 @@ pub use error::{Error, ErrorKind, Result};
 pub use glam;
 pub use sample::{Force, Probe, Sample, Source};
 pub use sph::Set;
-pub use terrain::{Dem, GeoOrigin, HeightField, Placement};
+pub use terrain::{ColumnTop, Dem, GeoOrigin, HeightField, Placement};

@@ -4,8 +4,8 @@
 //! where the value came from. The particles' masses are equal and their
 //! volumes m/ρ_j differ by well under 1%, so the weights leave them out.
 //!
-//! The fluid stands on [`Domain::fluid_ground`], an envelope of the terrain
-//! that is never below it; a point some height above the terrain is read at
+//! The fluid stands on [`Domain::fluid_ground`], the terrain or, where the
+//! lattice cannot follow it, an envelope of it, never below it; a point some height above the terrain is read at
 //! that height above the fluid's ground, so that the air next to a steep
 //! face is the fluid's air next to its ground.
 //!
@@ -53,9 +53,11 @@ const MIN_CORRECTION_DET: f32 = 0.05;
 pub enum Source {
     /// Interpolated from the SPH region.
     Sph = 0,
-    /// In the inflow ring: the frozen global wind over the terrain.
+    /// In the inflow ring: the frozen undisturbed flow over the terrain.
     Inflow = 1,
-    /// Outside the footprint or above the column: the global wind.
+    /// Outside the footprint or above the lid: the undisturbed flow (the
+    /// global wind, or its profile, displaced by the terrain as potential
+    /// flow is; `boundary::column`).
     Global = 2,
     /// Below the terrain surface: wind 0.
     BelowGround = 3,
@@ -123,17 +125,22 @@ impl Domain {
         let y = if sim.two_d() { sim.anchor.y } else { point.y };
         let ground = sim.terrain.height(point.x, y);
         let agl = point.z - ground;
-        // The fluid stands on its own ground, an envelope of the terrain
+        // The fluid stands on its own ground, never below the terrain
         // (`Domain::fluid_ground`), in columns that follow it: a point this
         // high above the terrain is read as high above the fluid's ground.
         let fluid_z = sim.ground.height(point.x, y) + agl;
         let local = sim.to_local(DVec3::new(point.x, point.y, fluid_z));
         let rho0 = sim.params.rho0;
-        // With the boundary layer, the global wind's profile at this height.
-        let factor = sim.params.wind_factor(agl as f32);
+        // The undisturbed flow at this height over the fluid's ground: the
+        // frozen sets carry it, and it is the wind beyond them.
+        let column = sim.column();
+        let xy = Vec2::new(local.x, local.y);
+        let at = column.place(xy);
         let w = sim.wind;
+        let outer = column.flow(xy, &at, (fluid_z - at.ground as f64) as f32, w)
+            + Vec3::new(0.0, 0.0, w.z);
         let global = Sample {
-            wind: Vec3::new(w.x * factor, w.y * factor, w.z),
+            wind: outer,
             density: rho0,
             turbulence: 0.0,
             gradient: [0.0; 9],
@@ -146,14 +153,25 @@ impl Domain {
                 ..global
             });
         }
-        let rel = Vec2::new(local.x, local.y) - sim.center_local();
-        let top = sim.region.column_top();
-        let top = sim.params.height(top, top) as f64;
-        if !sim.region.in_footprint(rel) || agl > top {
+        // The particles' sample fades into the undisturbed flow across the
+        // lid (from the top to the lid's top) and across the ring's outer
+        // support radius, so that the wind has no edge there.
+        let rel = xy - sim.center_local();
+        let region = &sim.region;
+        let k = sim.params.kernels;
+        let lid = region.lid_layers as f32 * region.dx;
+        let above = ((local.z - at.top) / lid).clamp(0.0, 1.0);
+        let edge = if sim.two_d() {
+            region.foot.x - rel.x.abs()
+        } else {
+            (region.foot.x - rel.x.abs()).min(region.foot.y - rel.y.abs())
+        };
+        let beyond = (1.0 - edge / k.h).clamp(0.0, 1.0);
+        let fade = smoothstep(above.max(beyond));
+        if fade >= 1.0 {
             return Ok(global);
         }
         let f = &sim.fluid;
-        let k = sim.params.kernels;
         // Weights (h² − r²)³, poly6 without its constant, which cancels;
         // zero beyond the support, so every candidate adds without a branch.
         // Positions relative to the point.
@@ -169,7 +187,7 @@ impl Domain {
                 sx += r * w;
             }
         });
-        // No particle (next to none) within the support: the global wind.
+        // No particle (next to none) within the support: the undisturbed flow.
         if sw <= 1e-6 * k.h2 * k.h2 * k.h2 {
             return Ok(global);
         }
@@ -181,15 +199,23 @@ impl Domain {
         let (mean_v, mean_x) = (sv / sw, sx / sw);
         let (gradient, turbulence) = linear_part(sim, local, mean_v, mean_x);
         let g = gradient.to_cols_array();
+        let keep = 1.0 - fade;
         Ok(Sample {
-            wind: mean_v,
-            density: sr / sw,
-            turbulence,
+            wind: mean_v * keep + outer * fade,
+            density: (sr / sw) * keep + rho0 * fade,
+            turbulence: turbulence * keep,
             // Column-major to row-major.
-            gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]],
+            gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]].map(|v| v * keep),
             source,
         })
     }
+}
+
+/// 3t² − 2t³ on [0, 1]: a blend whose slope is 0 at both ends.
+#[inline]
+fn smoothstep(t: f32) -> f32 {
+    let t = t.clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
 }
 
 /// The corrected gradient at `local` and the turbulence intensity (module

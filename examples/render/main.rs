@@ -700,6 +700,8 @@ fn write_vtp(d: &Domain, dir: &str, k: usize) -> std::io::Result<String> {
             Set::Sph => 0,
             Set::Ring => 1,
             Set::Lid => 2,
+            Set::Parked => 3,
+            Set::Outflow => 4,
         };
         writeln!(f, "{code}")?;
     }

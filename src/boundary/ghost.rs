@@ -32,7 +32,7 @@
 //! density sums of the lattice near the ground, with these ghosts, to the
 //! fill's density, on slopes and curves as over flat ground.
 
-use crate::boundary::Region;
+use crate::boundary::{Column, Region};
 use crate::config::{Dim, GhostLayout, Wall};
 use crate::sph::{CellGrid, Fluid, Params};
 use crate::terrain::HeightField;
@@ -124,13 +124,8 @@ impl Ghosts {
 
     /// Lays the ghosts under the footprint around `spec.center`, unless the
     /// current layout already covers the same columns in the same frame.
-    pub fn lay(
-        &mut self,
-        terrain: &HeightField,
-        region: &Region,
-        params: &Params,
-        spec: LayoutSpec,
-    ) {
+    pub fn lay(&mut self, column: &Column, region: &Region, spec: LayoutSpec) {
+        let (terrain, params) = (column.ground, &column.params);
         let dx = region.dx as f64;
         let margin = dx;
         let lo = spec.lattice_origin;
@@ -283,9 +278,8 @@ impl Ghosts {
             }
         }
         self.calibration = GroundCalibration::new(
-            terrain,
+            column,
             region,
-            params,
             spec,
             [i0, i1, j0, j1],
             (&self.pos, &self.mass, &self.grid),
@@ -392,21 +386,21 @@ pub struct GroundCalibration {
 
 impl GroundCalibration {
     fn new(
-        terrain: &HeightField,
+        column: &Column,
         region: &Region,
-        params: &Params,
         spec: LayoutSpec,
         [i0, i1, j0, j1]: [i64; 4],
         (gpos, gmass, ggrid): (&[Vec3], &[f32], &CellGrid),
         before: &GroundCalibration,
     ) -> GroundCalibration {
+        let (terrain, params) = (column.ground, &column.params);
         let k = params.kernels;
         let dx = region.dx as f64;
         let two_d = region.dim == Dim::Two;
         let top = region.column_top();
         let (cols, rows) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
         let lo = spec.lattice_origin;
-        let column = |i: i64, j: i64| {
+        let column_xy = |i: i64, j: i64| {
             let x = lo.x + (i as f64 + 0.5) * dx;
             let y = if two_d {
                 spec.anchor.y
@@ -447,23 +441,46 @@ impl GroundCalibration {
                     out.copy_from_slice(kept);
                     return;
                 }
-                let (x, y) = column(i, j);
+                let (x, y) = column_xy(i, j);
                 let ground = terrain.height(x, y);
                 for (m, f) in out.iter_mut().enumerate() {
                     let p = local(x, y, ground + heights[m] as f64);
                     let mut sum = 0.0f32;
                     for b in -jr..=jr {
                         for a in -reach..=reach {
-                            let (xa, yb) = column(i + a, j + b);
-                            let g = terrain.height(xa, yb);
-                            // The fluid's layers and the lid's above them.
-                            for layer in 0..region.layers + region.lid_layers {
-                                let h = params.height((layer as f32 + 0.5) * region.dx, top);
-                                let q = local(xa, yb, g + h as f64);
+                            let (xa, yb) = column_xy(i + a, j + b);
+                            // The column's layers as the ring lays them:
+                            // the fluid's below its top, the lid's above.
+                            let q0 = local(xa, yb, 0.0);
+                            let at = column.place(Vec2::new(q0.x, q0.y));
+                            let depth = column.mass_depth(&at);
+                            let g = at.ground as f64;
+                            // The lid continues the column's lattice, as
+                            // the ring's lid does (`domain::lid_offset`).
+                            let layers = (depth / region.dx - 0.5).ceil().max(0.0);
+                            let offset = layers * region.dx - depth;
+                            let lid = |m: usize| {
+                                let a = (m as f32 + 0.5) * region.dx + offset;
+                                at.top as f64 + column.lid_height(a, depth) as f64
+                            };
+                            let mut layer = 0usize;
+                            loop {
+                                let agl = (layer as f32 + 0.5) * region.dx;
+                                let z = if agl < depth {
+                                    g + column.ring_height(agl, depth) as f64
+                                } else {
+                                    let m = layer - (depth / region.dx + 0.5) as usize;
+                                    if m >= region.lid_layers {
+                                        break;
+                                    }
+                                    lid(m)
+                                };
+                                let q = local(xa, yb, z);
                                 if q.z - p.z > k.h {
                                     break;
                                 }
                                 sum += k.poly6((q - p).length_squared());
+                                layer += 1;
                             }
                         }
                     }
@@ -473,13 +490,19 @@ impl GroundCalibration {
                     });
                     *f = if sum > 0.0 {
                         let mass_height = (m as f32 + 0.5) * region.dx;
-                        crate::domain::frozen_density(params, mass_height, top) / sum
+                        let hydrostatic = params.hydrostatic(mass_height, top);
+                        let rest = if hydrostatic == 0.0 {
+                            params.rho0
+                        } else {
+                            params.density(hydrostatic)
+                        };
+                        rest / sum
                     } else {
                         1.0
                     };
                 }
             });
-        let (x, y) = column(i0, j0);
+        let (x, y) = column_xy(i0, j0);
         GroundCalibration {
             start: (i0, j0),
             anchor: spec.anchor,

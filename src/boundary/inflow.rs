@@ -1,8 +1,12 @@
 //! The open boundary (thesis 3.3, after Federico et al. 2012): the SPH region
 //! is surrounded horizontally by the inflow ring, at least one support radius
-//! wide, and covered by the lid (see `docs/physics.md`). Ring and lid particles
-//! are frozen: rest (or hydrostatic) density, the global wind's velocity, and a
-//! stored height above ground that they keep as they move.
+//! wide, and covered by the lid over the column's top (see `docs/physics.md`
+//! and [`super::column`]). Ring and lid particles are frozen: rest (or
+//! hydrostatic) density, the undisturbed flow's velocity, and a stored
+//! height, above the ground for the ring and above the top for the lid,
+//! that they keep as they move. A ring column holds the particles its depth
+//! needs: one passing over a crest parks those above the top in the pool,
+//! one passing over a valley takes particles from it (`Sim::exchange_sets`).
 //!
 //! The thresholds travel with the ring's lattice and step back by one
 //! spacing each time the lattice has moved one spacing (the *phase*, in
@@ -20,7 +24,6 @@
 //! for any move of the domain, so that no particle is ever created or lost.
 
 use crate::config::{Config, Dim};
-use crate::sph::Set;
 use glam::{Vec2, Vec3};
 
 /// Horizontal geometry of the particle sets, relative to the domain centre.
@@ -35,7 +38,8 @@ pub struct Region {
     pub foot: Vec2,
     /// Lattice columns across the footprint.
     pub columns: [usize; 2],
-    /// Fluid layers of the column; the column top is `layers · dx` above ground.
+    /// Fluid layers of the column over flat ground, whose top is
+    /// `layers · dx` above it.
     pub layers: usize,
     /// Lid layers above the column top.
     pub lid_layers: usize,
@@ -64,7 +68,8 @@ impl Region {
         }
     }
 
-    /// Height of the fluid column above the ground.
+    /// Depth of the column over flat ground (as a mass height with
+    /// gravity, [`crate::sph::Params::height`]).
     pub fn column_top(&self) -> f32 {
         self.layers as f32 * self.dx
     }
@@ -118,6 +123,13 @@ impl Region {
     #[inline]
     pub fn inside_at(&self, rel: Vec2, phase: Vec2) -> bool {
         self.inside_by(rel - phase, Vec2::ZERO)
+    }
+
+    /// Whether a point lies farther than `margin` outside the thresholds
+    /// shifted by `phase` (beyond the ring's first column).
+    #[inline]
+    pub fn inside_by_margin(&self, rel: Vec2, phase: Vec2, margin: f32) -> bool {
+        !self.inside_by(rel - phase, Vec2::splat(margin))
     }
 
     #[inline]
@@ -180,29 +192,20 @@ impl Region {
         Vec2::new(sx, sy)
     }
 
-    /// The initial lattice, relative to the centre: (position xy, height above
-    /// ground, set) of every fluid, ring and lid particle, at phase zero.
-    pub fn lattice(&self) -> Vec<(Vec2, f32, Set)> {
+    /// The lattice's columns at phase zero, relative to the centre, row by
+    /// row from the south-west corner.
+    pub fn column_centres(&self) -> impl Iterator<Item = Vec2> + '_ {
         let [cx, cy] = self.columns;
-        let mut out = Vec::with_capacity(cx * cy * (self.layers + self.lid_layers));
-        for j in 0..cy {
-            for i in 0..cx {
+        (0..cy).flat_map(move |j| {
+            (0..cx).map(move |i| {
                 let x = -self.foot.x + (i as f32 + 0.5) * self.dx;
                 let y = match self.dim {
                     Dim::Three => -self.foot.y + (j as f32 + 0.5) * self.dx,
                     Dim::Two => 0.0,
                 };
-                let xy = Vec2::new(x, y);
-                for k in 0..self.layers {
-                    let set = if self.inside(xy) { Set::Sph } else { Set::Ring };
-                    out.push((xy, (k as f32 + 0.5) * self.dx, set));
-                }
-                for k in 0..self.lid_layers {
-                    out.push((xy, self.column_top() + (k as f32 + 0.5) * self.dx, Set::Lid));
-                }
-            }
-        }
-        out
+                Vec2::new(x, y)
+            })
+        })
     }
 }
 
@@ -230,13 +233,6 @@ pub fn characteristic_pressure(
     impedance: f32,
 ) -> f32 {
     0.5 * (frozen + inside + impedance * (v_frozen - v_inside).dot(inward))
-}
-
-/// Velocity of a frozen particle: the global wind's horizontal part, and the
-/// vertical speed that keeps its height above the terrain (gradient `grad`).
-#[inline]
-pub fn frozen_velocity(wind: Vec3, grad: Vec2) -> Vec3 {
-    Vec3::new(wind.x, wind.y, wind.x * grad.x + wind.y * grad.y)
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 //! where it stopped, to the bit.
 //!
 //! The state is what the substeps change: the particles (position, velocity,
-//! set, identity, stored height, density and, for DFSPH, the warm start of
-//! the pressure solve), the region's place and the thresholds' phase, the
+//! set, the pool's included, identity, stored height, density, frozen
+//! pressure and, for DFSPH, the warm start of the pressure solve), the region's place and the thresholds' phase, the
 //! global wind, the clock and the substep counters. What the configuration
 //! and the terrain determine (the ghost lattice, the lattice's calibration)
 //! is rebuilt by the domain that takes the state, so that domain must be made
@@ -19,7 +19,7 @@ use glam::{DVec2, Vec3};
 use std::io::{Read, Write};
 
 const MAGIC: &[u8; 8] = b"WSPHSTAT";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// FNV-1a, 64 bit: a fingerprint, not a cryptographic hash.
 struct Fnv(u64);
@@ -67,7 +67,7 @@ impl Domain {
         let (cfg_print, terrain_print) = self.state_fingerprint()?;
         let sim = self.sim()?;
         let f = &sim.fluid;
-        let mut w = Writer(Vec::with_capacity(64 + f.len() * 45));
+        let mut w = Writer(Vec::with_capacity(64 + f.len() * 49));
         w.0.extend_from_slice(MAGIC);
         w.u32(VERSION);
         w.u64(cfg_print);
@@ -97,6 +97,7 @@ impl Domain {
         f.id.iter().for_each(|&v| w.u32(v));
         f.agl.iter().for_each(|&v| w.f32(v));
         f.density.iter().for_each(|&v| w.f32(v));
+        f.frozen_pressure.iter().for_each(|&v| w.f32(v));
         w.u64(f.pressure_rate.len() as u64);
         f.pressure_rate.iter().for_each(|&v| w.f32(v));
         out.write_all(&w.0)
@@ -166,11 +167,14 @@ impl Domain {
             0 => Ok(Set::Sph),
             1 => Ok(Set::Ring),
             2 => Ok(Set::Lid),
+            3 => Ok(Set::Parked),
+            4 => Ok(Set::Outflow),
             s => Err(format_error(format!("a particle's set is {s}"))),
         })?;
         let id = r.many(n, Reader::u32)?;
         let agl = r.many(n, Reader::f32)?;
         let density = r.many(n, Reader::f32)?;
+        let frozen_pressure = r.many(n, Reader::f32)?;
         let rates = r.u64()?;
         if rates != 0 && rates != n as u64 {
             return Err(format_error(format!(
@@ -192,6 +196,7 @@ impl Domain {
             && agl
                 .iter()
                 .chain(&density)
+                .chain(&frozen_pressure)
                 .chain(&pressure_rate)
                 .all(|v| v.is_finite());
         if !scalars_finite || !arrays_finite {
@@ -233,9 +238,22 @@ impl Domain {
         sim.iterations = iterations;
         let f = &mut sim.fluid;
         (f.pos, f.vel, f.set, f.id, f.agl, f.density) = (pos, vel, set, id, agl, density);
+        f.frozen_pressure = frozen_pressure;
         f.pressure_rate = pressure_rate;
         f.resize_work(&sim.params);
         self.pool.install(|| {
+            if let Some(y) = sim.top.slice_y() {
+                if y != sim.anchor.y {
+                    sim.top = crate::terrain::ColumnTop::new(
+                        &sim.ground,
+                        sim.top.depth(),
+                        sim.region.dx as f64,
+                        Some(sim.anchor.y),
+                    );
+                }
+            }
+            sim.deepest = sim.footprint_deepest();
+            sim.drive_factor = sim.region_drive_factor();
             sim.relay_ghosts();
             // Saved in the order of the last sort: the grid is rebuilt and
             // the order stays.

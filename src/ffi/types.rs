@@ -120,7 +120,11 @@ pub struct WsphConfig {
     pub half_extent_x_m: f64,
     /// Default 500 (ignored in 2D).
     pub half_extent_y_m: f64,
-    /// Fluid column above the terrain, m (default 300).
+    /// Depth of the column above the ground as seen from its top, m
+    /// (default 300): the top is the terrain continued upward to this
+    /// height as potential flow displaces a streamline (each wavelength λ
+    /// lifts it by its amplitude times exp(−2π·height_m/λ)); over flat
+    /// ground the column is this deep, over a hill narrower than it less.
     pub height_m: f64,
     /// WSPH_WALL_FREE_SLIP (default) or WSPH_WALL_NO_SLIP.
     pub wall: u32,
@@ -210,10 +214,13 @@ pub struct WsphForce {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WsphStats {
     pub sph_particles: u64,
-    /// Ring and lid (both frozen, moving with the global wind).
+    /// Ring and lid (frozen, carrying the undisturbed flow), and the air
+    /// that has left the region, on its way out of the footprint.
     pub inflow_particles: u64,
     pub ghost_particles: u64,
-    /// SPH + inflow sets: constant for the domain's life, kg.
+    /// SPH + inflow sets and the pool of parked particles that the ring's
+    /// columns take from and return to as their depth changes: constant
+    /// for the domain's life, kg.
     pub total_mass_kg: f64,
     pub sim_time_s: f64,
     /// Substeps in the last wsph_domain_step call.

@@ -58,7 +58,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     //    with the boundary layer, every particle's height above ground.
     solver::density::<true>(sim);
     solver::heights(sim);
-    // 2. Ghosts: velocity and density from their mirrored interpolation points.
+    // 2. Ghosts: velocity and density from their mirrored interpolation
+    //    points; without the boundary layer the lid slips along the top.
+    solver::slip_lid(sim);
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 3. Divergence solve: the density rate that would make the tolerated
     //    error within one substep.
@@ -78,9 +80,10 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 8. Positions from the corrected velocities, with swept terrain collision.
     let mut finite = solver::integrate(sim, dt as f32, false);
     // 9. Frozen sets move with the global wind at their stored height above ground.
-    finite &= solver::advect_frozen(sim, dt as f32);
+    let (moved, ok) = solver::advect_frozen(sim, dt as f32);
+    finite &= ok;
     // 10. Set changes at the inflow threshold; wrap at the footprint's edge.
-    sim.exchange_sets();
+    sim.exchange_sets(moved);
     // 11. Sort by cell and rebuild the neighbour grid for the new positions.
     sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
     Outcome { dt, finite }

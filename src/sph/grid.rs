@@ -44,12 +44,27 @@ impl CellGrid {
     /// sorted\[k\] = unsorted\[perm\[k\]\]. Stable, so the result is deterministic.
     /// `two_d` puts every particle in one cell layer along y.
     pub fn build(&mut self, pos: &[Vec3], radius: f32, two_d: bool, perm: &mut Vec<u32>) {
+        self.build_without(pos, radius, two_d, perm, |_| false);
+    }
+
+    /// [`CellGrid::build`] without the particles `left_out` names: they
+    /// sort after all the others (in their order) and no query finds them.
+    pub fn build_without(
+        &mut self,
+        pos: &[Vec3],
+        radius: f32,
+        two_d: bool,
+        perm: &mut Vec<u32>,
+        left_out: impl Fn(usize) -> bool + Sync,
+    ) {
         let n = pos.len();
         assert!(n < u32::MAX as usize, "particle count fits u32");
         self.two_d = two_d;
         let (lo, hi) = pos
             .par_iter()
-            .filter(|p| p.is_finite())
+            .enumerate()
+            .filter(|(i, p)| p.is_finite() && !left_out(*i))
+            .map(|(_, p)| p)
             .fold(
                 || (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
                 |(lo, hi), p| (lo.min(*p), hi.max(*p)),
@@ -85,16 +100,24 @@ impl CellGrid {
         let mut keys = std::mem::take(&mut self.keys);
         keys.resize(n, 0);
         let grid = &*self;
+        // The left-out particles take the key one past the last cell.
         keys.par_iter_mut()
             .zip(pos.par_iter())
-            .for_each(|(k, p)| *k = grid.key(grid.cell_of(*p)));
+            .enumerate()
+            .for_each(|(i, (k, p))| {
+                *k = if left_out(i) {
+                    ncell as u32
+                } else {
+                    grid.key(grid.cell_of(*p))
+                }
+            });
 
         self.counts.clear();
-        self.counts.resize(ncell + 1, 0);
+        self.counts.resize(ncell + 2, 0);
         for &k in &keys {
             self.counts[k as usize + 1] += 1;
         }
-        for c in 0..ncell {
+        for c in 0..=ncell {
             self.counts[c + 1] += self.counts[c];
         }
         self.start.clear();

@@ -21,6 +21,12 @@ pub enum Set {
     Ring = 1,
     /// The lid above the column: frozen, moving with the global wind.
     Lid = 2,
+    /// Parked in the pool: not part of the fluid (no neighbour finds it),
+    /// kept for the ring columns that deepen (`boundary::inflow`).
+    Parked = 3,
+    /// The air that has left the region: frozen where it left, moving on
+    /// with the velocity it left with, until it wraps (then parked).
+    Outflow = 4,
 }
 
 /// Tait exponent (thesis eq. 38, after Solenthaler and Pajarola 2008).
@@ -312,6 +318,9 @@ pub struct Fluid {
     /// with gravity the particle sits at [`Params::height`] of it.
     pub agl: Vec<f32>,
     pub density: Vec<f32>,
+    /// Ring and lid: the frozen pressure (hydrostatic with gravity, plus the
+    /// undisturbed flow's Bernoulli perturbation), set with their state.
+    pub frozen_pressure: Vec<f32>,
     // Per substep, not kept in order across the sort.
     pub pressure: Vec<f32>,
     /// Near pressure of the anti-clustering term, pn = k_n c² ρn (0 off
@@ -330,6 +339,9 @@ pub struct Fluid {
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
     pub near_ground: Vec<u8>,
+    /// Scratch of the set exchange: a ring particle that the outflow has
+    /// caught up with (1).
+    pub crowded: Vec<u8>,
     /// WCSPH: scratch of the open boundary's pressures
     /// ([`crate::sph::solver::open_boundary`]), swapped with `pressure`.
     pub boundary_pressure: Vec<f32>,
@@ -372,10 +384,12 @@ impl Fluid {
             + self.id.capacity() * 4
             + self.agl.capacity() * 4
             + self.density.capacity() * 4
+            + self.frozen_pressure.capacity() * 4
             + self.pressure.capacity() * 4
             + self.near.capacity() * 4
             + self.accel.capacity() * 12
             + self.near_ground.capacity()
+            + self.crowded.capacity()
             + self.boundary_pressure.capacity() * 4
             + self.above.capacity() * 4
             + self.hydro.capacity() * 4
@@ -405,6 +419,7 @@ impl Fluid {
         self.near.resize(n, 0.0);
         self.accel.resize(n, Vec3::ZERO);
         self.near_ground.resize(n, 1);
+        self.crowded.resize(n, 0);
         self.boundary_pressure
             .resize(if solver == Solver::Wcsph { n } else { 0 }, 0.0);
         let m = if solver == Solver::Dfsph { n } else { 0 };
@@ -414,10 +429,17 @@ impl Fluid {
         self.neighbours.resize(m, NeighbourMask::default());
     }
 
-    /// Rebuilds the neighbour grid and sorts the particles by cell.
+    /// Rebuilds the neighbour grid and sorts the particles by cell, the
+    /// parked ones last, where no neighbour query finds them.
     pub fn sort(&mut self, radius: f32, dim: Dim) {
-        self.grid
-            .build(&self.pos, radius, dim == Dim::Two, &mut self.perm);
+        let set = &self.set;
+        self.grid.build_without(
+            &self.pos,
+            radius,
+            dim == Dim::Two,
+            &mut self.perm,
+            |i| set[i] == Set::Parked,
+        );
         let perm = &self.perm;
         grid::permute(&mut self.pos, perm, &mut self.scratch_v);
         grid::permute(&mut self.vel, perm, &mut self.scratch_v);
@@ -425,6 +447,7 @@ impl Fluid {
         grid::permute(&mut self.id, perm, &mut self.scratch_u);
         grid::permute(&mut self.agl, perm, &mut self.scratch_f);
         grid::permute(&mut self.density, perm, &mut self.scratch_f);
+        grid::permute(&mut self.frozen_pressure, perm, &mut self.scratch_f);
         if !self.pressure_rate.is_empty() {
             grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
         }

@@ -5,9 +5,9 @@
 //! sorted arrays, and every reduction runs in fixed-size chunks summed in
 //! order: the result does not depend on the number of threads.
 
-use crate::boundary::{characteristic_pressure, frozen_velocity, ghost};
+use crate::boundary::{characteristic_pressure, ghost};
 use crate::config::PressureKernel;
-use crate::domain::Sim;
+use crate::domain::{Motion, Sim};
 use crate::sph::{Kernels, NeighbourMask, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
@@ -23,6 +23,10 @@ pub struct Outcome {
 
 /// Chunk size of deterministic reductions.
 const CHUNK: usize = 4096;
+/// Time over which the lid takes the velocity of the air under it along the
+/// top, s ([`slip_lid`]): longer than sound's crossing of a region, shorter
+/// than the flow's spin-up.
+const LID_SLIP_S: f64 = 10.0;
 
 /// One substep of at most `max_dt` seconds.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
@@ -40,6 +44,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 2b. Open boundary: frozen particles within reach of the SPH set take
     //     the pressure that lets sound leave the region (non-reflecting).
     open_boundary(sim);
+    // 2c. Without the boundary layer the lid slips along the top: it carries
+    //     its SPH neighbours' tangential velocity.
+    slip_lid(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
@@ -55,10 +62,14 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 6. Integrate the SPH set (symplectic Euler), with swept terrain collision.
     let mut finite = integrate(sim, dt as f32, true);
     // 7. Frozen sets move with the global wind (with the boundary layer, its
-    //    profile) at their stored height above ground.
-    finite &= advect_frozen(sim, dt as f32);
-    // 8. Set changes at the inflow threshold; wrap at the footprint's edge.
-    sim.exchange_sets();
+    //    profile) at their stored height above the ground (the ring) or
+    //    above the top (the lid), carrying the undisturbed flow.
+    let (moved, ok) = advect_frozen(sim, dt as f32);
+    finite &= ok;
+    // 8. Set changes at the inflow threshold; wrap at the footprint's edge;
+    //    the ring's columns park what lies above their top and take from
+    //    the pool what they need below it.
+    sim.exchange_sets(moved);
     // 9. Sort by cell and rebuild the neighbour grid for the new positions.
     sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
     Outcome { dt, finite }
@@ -237,44 +248,47 @@ fn calibration_at(table: &[(f32, f32)], height: f32, dx: f32) -> f32 {
     f0 + (f1 - f0) * (height - z0) / (z1 - z0)
 }
 
-/// With the boundary layer, every fluid particle's height above the ground
-/// (frozen ones: their stored height); nothing without it.
+/// With the boundary layer, every fluid particle's height above the ground;
+/// nothing without it.
 pub(super) fn heights(sim: &mut Sim) {
     if !sim.params.boundary_layer() {
         return;
     }
-    let (terrain, anchor, params) = (&sim.ground, sim.anchor, sim.params);
-    let top = sim.region.column_top();
+    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
     let f = &mut sim.fluid;
     let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
     f.above.par_iter_mut().enumerate().for_each(|(i, z)| {
-        *z = if set[i] == Set::Sph {
-            let x = pos[i];
-            x.z - terrain.height(anchor.x + x.x as f64, anchor.y + x.y as f64) as f32
-        } else {
-            params.height(agl[i], top)
+        let x = pos[i];
+        let p = Vec2::new(x.x, x.y);
+        *z = match set[i] {
+            Set::Sph | Set::Lid => x.z - column.place(p).ground,
+            Set::Ring | Set::Outflow => {
+                let at = column.place(p);
+                column.ring_height(agl[i], column.mass_depth(&at))
+            }
+            Set::Parked => 0.0,
         };
     });
 }
 
 /// Pressure of every fluid particle: the equation of state's for the SPH
-/// set, the hydrostatic one for the frozen sets; with the compressed column
-/// less the background pressure at the particle's altitude ([`hydrostatic`]).
+/// set, the frozen one for the frozen sets; with the compressed column less
+/// the background pressure at the particle's altitude ([`hydrostatic`]).
 pub(super) fn pressure(sim: &mut Sim) {
     let p = sim.params;
-    let top = sim.region.column_top();
     let compressed = p.compressed_column();
     let f = &mut sim.fluid;
-    let (set, agl, hydro) = (&f.set, &f.agl, &f.hydro);
+    let (set, frozen, hydro) = (&f.set, &f.frozen_pressure, &f.hydro);
     (&mut f.pressure, &f.density)
         .into_par_iter()
         .enumerate()
         .for_each(|(i, (pr, rho))| {
-            *pr = match (set[i] == Set::Sph, compressed) {
-                (true, false) => p.pressure(*rho),
-                (true, true) => p.pressure(*rho) - p.pressure(hydro[i]),
-                (false, false) => p.hydrostatic(agl[i], top),
-                (false, true) => p.hydrostatic(agl[i], top) - p.pressure(hydro[i]),
+            *pr = match (set[i], compressed) {
+                (Set::Sph, false) => p.pressure(*rho),
+                (Set::Sph, true) => p.pressure(*rho) - p.pressure(hydro[i]),
+                (Set::Parked, _) => 0.0,
+                (_, false) => frozen[i],
+                (_, true) => frozen[i] - p.pressure(hydro[i]),
             };
         });
 }
@@ -282,23 +296,24 @@ pub(super) fn pressure(sim: &mut Sim) {
 /// The open boundary's pressures (WCSPH): each ring and lid particle with
 /// SPH neighbours takes [`characteristic_pressure`] of its frozen state and
 /// of the kernel-weighted mean pressure and velocity of those neighbours;
-/// the inward normal is the nearest side's for the ring and the ground's
-/// (downwards) for the lid, which follows the ground. Frozen particles out
-/// of the SPH set's reach keep their pressure, as do positions and
-/// velocities: the frozen sets still move with the wind.
+/// the inward normal is the nearest side's for the ring and the top's
+/// (downwards) for the lid. Frozen particles out of the SPH set's reach
+/// keep their pressure, as do positions and velocities: the frozen sets
+/// still move with the wind.
 pub(super) fn open_boundary(sim: &mut Sim) {
     let k = sim.params.kernels;
     let impedance = sim.params.rho0 * sim.params.c;
     let (region, c) = (sim.region, sim.center_local());
-    let (terrain, anchor, two_d) = (&sim.ground, sim.anchor, sim.two_d());
+    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    let (dx, wind) = (sim.region.dx, sim.wind);
     let f = &mut sim.fluid;
-    let (pos, vel, set, grid, pr) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure);
+    let (pos, vel, set, grid, pr, agl) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure, &f.agl);
     f.boundary_pressure
         .par_iter_mut()
         .enumerate()
         .for_each(|(i, out)| {
             *out = pr[i];
-            if set[i] == Set::Sph {
+            if set[i] == Set::Sph || set[i] == Set::Parked {
                 return;
             }
             let xi = pos[i];
@@ -314,19 +329,95 @@ pub(super) fn open_boundary(sim: &mut Sim) {
             if w <= 0.0 {
                 return;
             }
-            let inward = if set[i] == Set::Lid {
-                let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
-                -ghost::surface_normal(terrain, wx, wy, two_d).as_vec3()
-            } else {
-                region.inward_normal(Vec2::new(xi.x, xi.y) - c).extend(0.0)
+            let p = Vec2::new(xi.x, xi.y);
+            let (inward, far) = match set[i] {
+                Set::Lid => {
+                    let g = column.place(p).top_gradient;
+                    (-Vec3::new(-g.x, -g.y, 1.0).normalize(), vel[i])
+                }
+                // The air that has left moves on at its own speed; the far
+                // field it stands for downstream is the undisturbed flow
+                // (`domain::outflow_state`).
+                Set::Outflow => {
+                    let st = crate::domain::outflow_state(&column, dx, wind, p, agl[i]);
+                    (region.inward_normal(p - c).extend(0.0), st.vel)
+                }
+                _ => (region.inward_normal(p - c).extend(0.0), vel[i]),
             };
-            *out = characteristic_pressure(pr[i], p_in / w, vel[i], v_in / w, inward, impedance);
+            *out = characteristic_pressure(pr[i], p_in / w, far, v_in / w, inward, impedance);
         });
     std::mem::swap(&mut f.pressure, &mut f.boundary_pressure);
 }
 
+/// The lid slips: each lid particle within reach of the SPH set takes, along
+/// the top, the kernel-weighted mean velocity of its SPH neighbours, relaxed
+/// over [`LID_SLIP_S`] (across the top it moves as the top does), so that the
+/// lid shapes the flow as a streamline would, without a shear of its own on
+/// the air under it. The lid's particles keep that velocity as they move
+/// (`advect_frozen`); they start with the undisturbed flow's. `accel` is the
+/// scratch (the force pass writes every particle's after this).
+///
+/// Why: a lid moving at the undisturbed flow's speed along a 300 m top over
+/// a 150 m ridge dragged the upper column towards potential flow's speed
+/// there (1.17 U over the crest) through the viscosity (75 m²/s at 10 m
+/// spacing reaches some 100 m in the air's transit), where the air of a
+/// 2000 m column moves at 1.28 U: 150 m above the crest the 300 m column
+/// read 4.8% slow against the tall column's, 2.4% with the slip. Taken at
+/// once (no relaxation) the slip moved with the sound under the lid, and
+/// a wind step's sound left the region more slowly (0.21 of its peak left
+/// after six crossings, against 0.16).
+pub(super) fn slip_lid(sim: &mut Sim) {
+    // With the boundary layer, or a no-slip wall, the lid moves at the
+    // undisturbed flow's speed and supplies the momentum the wall takes
+    // (following the air under it, a no-slip column slowed as a whole).
+    if sim.params.boundary_layer() || sim.wall == crate::config::Wall::NoSlip {
+        return;
+    }
+    let k = sim.params.kernels;
+    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    // The substep about to be taken is about the last one's length.
+    let relax = (sim.next_dt / LID_SLIP_S).min(1.0) as f32;
+    let f = &mut sim.fluid;
+    let (pos, vel, set, grid) = (&f.pos, &f.vel, &f.set, &f.grid);
+    f.accel.par_iter_mut().enumerate().for_each(|(i, out)| {
+        if set[i] != Set::Lid {
+            return;
+        }
+        let xi = pos[i];
+        let (mut w, mut v_in) = (0.0f32, Vec3::ZERO);
+        grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
+            if set[j] == Set::Sph {
+                let wj = k.poly6(r2);
+                w += wj;
+                v_in += vel[j] * wj;
+            }
+        });
+        *out = if w > 0.0 {
+            let g = column.place(Vec2::new(xi.x, xi.y)).top_gradient;
+            let n = Vec3::new(-g.x, -g.y, 1.0).normalize();
+            let v_in = v_in / w;
+            let along = vel[i] - n * vel[i].dot(n);
+            let target = v_in - n * v_in.dot(n);
+            along + (target - along) * relax + n * vel[i].dot(n)
+        } else {
+            vel[i]
+        };
+    });
+    for i in 0..f.len() {
+        if f.set[i] == Set::Lid {
+            f.vel[i] = f.accel[i];
+        }
+    }
+}
+
 /// The global wind force: a uniform acceleration that relaxes the mean
-/// horizontal SPH velocity towards the global wind.
+/// horizontal SPH velocity towards the global wind times
+/// [`Sim::drive_factor`] (the flat ground's layers over those of the
+/// region's columns: the region's momentum is that of the wind over flat
+/// ground, and the flux through a column that the top makes shallower over
+/// a crest is kept, and its speed-up with it). The region's own count is not
+/// the measure: relaxing to U times flat count over the SPH set's count drove
+/// a region that was losing air faster, and it lost more (6% in 77 s).
 pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
     if sim.params.drive_rate == 0.0 {
         return Vec3::ZERO;
@@ -351,7 +442,8 @@ pub(super) fn wind_drive(sim: &mut Sim) -> Vec3 {
         return Vec3::ZERO;
     }
     let mean = (sum / n as f64).as_vec3();
-    let d = (sim.wind - mean) * sim.params.drive_rate;
+    let target = sim.wind * sim.drive_factor;
+    let d = (target - mean) * sim.params.drive_rate;
     Vec3::new(d.x, d.y, 0.0)
 }
 
@@ -423,11 +515,12 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
             }
             if visc_on {
                 let w = k.visc_laplacian(r) / rho[j];
+                let dv = vel[j] - vi;
                 if EDDY {
                     let pair = 0.5 * (nu_i + p.nu + p.eddy_viscosity(above[j]));
-                    av += (vel[j] - vi) * (w * pair);
+                    av += dv * (w * pair);
                 } else {
-                    av += (vel[j] - vi) * w;
+                    av += dv * w;
                 }
             }
         };
@@ -554,7 +647,7 @@ pub(super) fn stable_dt(sim: &Sim, max_dt: f64) -> (f64, f64) {
         dt = dt.min(0.25 * (dx / amax).sqrt());
     }
     // With the boundary layer the largest viscosity is the lid's top's.
-    let lid_top = (sim.region.layers + sim.region.lid_layers) as f32 * p.dx;
+    let lid_top = sim.deepest + sim.region.lid_layers as f32 * p.dx;
     let nu = p.nu + p.eddy_viscosity(lid_top);
     if nu > 0.0 {
         dt = dt.min(0.125 * dx * dx / nu as f64);
@@ -622,36 +715,97 @@ pub(super) fn integrate(sim: &mut Sim, dt: f32, kick: bool) -> bool {
         .reduce(|| true, |a, b| a && b)
 }
 
-pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> bool {
-    let terrain = &sim.ground;
-    let anchor = sim.anchor;
+/// Moves the frozen sets with the global wind (the ring's layers, with the
+/// boundary layer, at the profile's speed at their height; the lid's at the
+/// speed at their height over flat ground, so that each layer keeps its
+/// lattice), times [`Sim::inflow_supply`], and gives them the undisturbed
+/// flow's state where they arrive.
+/// Returns how the lattice moved, for the set exchange, and whether every
+/// position is finite.
+pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
+    let before = Motion::none(sim);
     let wind = sim.wind;
-    let two_d = sim.two_d();
-    let step = Vec2::new(wind.x, wind.y) * dt;
+    sim.supply = sim.inflow_supply();
+    let step = Vec2::new(wind.x, wind.y) * (dt * sim.supply);
     sim.travel += step.as_dvec2();
     sim.wind_travel += step.as_dvec2();
-    let (params, top, dx) = (sim.params, sim.region.column_top(), sim.region.dx);
+    let (params, dx) = (sim.params, sim.region.dx);
+    let flat = sim.region.column_top();
+    let (region, c, capacity) = (sim.region, sim.center_local(), sim.column_capacity);
+    let phase = region.phase(sim.travel);
+    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
     let f = &mut sim.fluid;
-    let (set, agl) = (&f.set, &f.agl);
-    (&mut f.pos, &mut f.vel)
+    let set = &f.set;
+    let ok = (
+        &mut f.pos,
+        &mut f.vel,
+        &mut f.density,
+        &mut f.frozen_pressure,
+        &mut f.agl,
+    )
         .into_par_iter()
         .enumerate()
-        .map(|(i, (x, v))| {
-            if set[i] == Set::Sph {
+        .map(|(i, (x, v, rho, fp, agl))| {
+            let s = set[i];
+            if s == Set::Sph || s == Set::Parked {
                 return true;
             }
-            // With the boundary layer each layer moves at its profile's speed.
-            let height = params.height(agl[i], top);
-            let factor = params.wind_factor(height);
-            let p = Vec2::new(x.x, x.y) + step * factor;
-            let ground = terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
-            let z = crate::domain::frozen_z(terrain, anchor, p, ground, height, top, dx);
-            *x = Vec3::new(p.x, p.y, z);
-            let grad = ghost::terrain_gradient(terrain, anchor, p, two_d);
-            *v = frozen_velocity(wind * factor, grad);
+            let kinematic = if s == Set::Lid {
+                params.height(flat + *agl, flat)
+            } else {
+                params.height(*agl, flat)
+            };
+            if s == Set::Outflow {
+                // The air that has left the region goes on with the
+                // undisturbed flow (which it carries), at its height above
+                // the ground.
+                let p = Vec2::new(x.x, x.y) + Vec2::new(v.x, v.y) * dt;
+                let st = crate::domain::outflow_state(&column, dx, wind, p, *agl);
+                *v = st.vel;
+                *x = Vec3::new(p.x, p.y, st.z);
+                *rho = st.density;
+                *fp = st.pressure;
+                return x.is_finite();
+            }
+            let moved = step * params.wind_factor(kinematic);
+            let p = Vec2::new(x.x, x.y) + moved;
+            if s == Set::Lid {
+                // Over the ring the lid continues the ring's lattice (on
+                // every side: a moving domain sweeps downwind ring columns
+                // into the region too); over the region it sheds that
+                // offset as it goes.
+                let rel = p - c;
+                let layer = crate::domain::lid_layer(*agl, dx);
+                let lattice = !region.inside_at(rel, phase);
+                *agl = if lattice {
+                    let at = column.place(p);
+                    layer + crate::domain::lid_offset(&column, &at, dx, capacity)
+                } else {
+                    let relax = (-moved.length() / (crate::domain::LID_RELAXATION_SPACINGS * dx)).exp();
+                    layer + (*agl - layer) * relax
+                };
+            }
+            let st = crate::domain::frozen_state(&column, dx, wind, s, p, *agl);
+            *x = Vec3::new(p.x, p.y, st.z);
+            *v = if s == Set::Lid && !params.boundary_layer() {
+                // The lid keeps the velocity along the top that it has taken
+                // from the air under it (`slip_lid`); across it, the top's.
+                let g = column.place(p).top_gradient;
+                let n = Vec3::new(-g.x, -g.y, 1.0).normalize();
+                *v - n * v.dot(n) + n * st.vel.dot(n)
+            } else {
+                st.vel
+            };
+            *rho = st.density;
+            *fp = st.pressure;
             x.is_finite()
         })
-        .reduce(|| true, |a, b| a && b)
+        .reduce(|| true, |a, b| a && b);
+    let moved = Motion {
+        advected: step,
+        ..before
+    };
+    (moved, ok)
 }
 
 /// Sum of `f(i)` over 0..n in fixed chunks, added in order: the same result
