@@ -223,7 +223,7 @@ fn run(solver: Solver, calls: &[Call]) -> Result<(), String> {
             return Err(at(&format!("non-finite statistics {s:?}")));
         }
         let now = (
-            s.sph_particles + s.inflow_particles + s.lid_particles,
+            s.sph_particles + s.inflow_particles + s.lid_particles + s.pool_particles,
             s.total_mass_kg,
         );
         match counts {

@@ -286,7 +286,9 @@ fn run(scene: &Scene) -> Result<Outcome, String> {
     d.set_center(c.x, c.y).unwrap();
     d.set_global_wind(scene.wind).unwrap();
     let start = d.stats();
-    let count = |s: &windsph::Stats| s.sph_particles + s.inflow_particles + s.lid_particles;
+    let count = |s: &windsph::Stats| {
+        s.sph_particles + s.inflow_particles + s.lid_particles + s.pool_particles
+    };
     let rest = d.config().rest_density_kgm3;
     let longest_substep = d.params().unwrap().courant_dt(0.0);
 

@@ -215,7 +215,8 @@ fn pine_holds_mass_density_and_speed_over_100000_substeps() {
     let (mut d, _, _) = pine(cfg);
     let start = d.stats();
     let rest = d.config().rest_density_kgm3;
-    let particles = start.sph_particles + start.inflow_particles + start.lid_particles;
+    let particles =
+        start.sph_particles + start.inflow_particles + start.lid_particles + start.pool_particles;
     let substeps = std::env::var("WINDSPH_LONG_RUN_SUBSTEPS")
         .map_or(SUBSTEPS, |s| s.parse().expect("WINDSPH_LONG_RUN_SUBSTEPS"));
     assert!(substeps >= (SPIN_UP + 3) * WINDOW, "{substeps} substeps");
@@ -254,7 +255,7 @@ fn pine_holds_mass_density_and_speed_over_100000_substeps() {
         let s = d.stats();
         assert_eq!(s.total_mass_kg, start.total_mass_kg, "mass at substep {k}");
         assert_eq!(
-            s.sph_particles + s.inflow_particles + s.lid_particles,
+            s.sph_particles + s.inflow_particles + s.lid_particles + s.pool_particles,
             particles,
             "particle count at substep {k}"
         );

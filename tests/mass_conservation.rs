@@ -1,8 +1,13 @@
-//! Particle count and mass of the SPH, ring and lid sets are exactly constant
-//! while the wind blows from any direction and while the domain moves; every
-//! particle id is present exactly once; the SPH set's count varies by less
-//! than 2%; with either solver, and with the boundary layer, whose ring
-//! layers move at their own speeds.
+//! Particle count and mass of the SPH, ring and lid sets and of the pool are
+//! exactly constant while the wind blows from any direction and while the
+//! domain moves; every particle id is present exactly once; the pool is
+//! drawn on and refilled as the ring's columns pass over the hills; with the
+//! wind steady the SPH set's count varies by no more than 2% and the layers
+//! one plane of columns entering and one leaving can differ by; while the
+//! domain moves over the hills it stays within 2% of what the region's
+//! columns hold (each its depth to the top, in lattice layers); with either
+//! solver, and with the boundary layer, whose ring layers move at their own
+//! speeds.
 
 mod common;
 
@@ -37,8 +42,31 @@ fn small_domain(solver: Solver, boundary_layer: bool) -> Domain {
     d
 }
 
+/// What the region's lattice columns hold: in the flow, each its depth D from
+/// the fluid's ground to the top in spacings (the SPH set fills the region up
+/// to the top); as the ring lays them, each the layers below its top,
+/// (k + ½)Δ < D. And how many columns the region has.
+fn region_layers(d: &Domain) -> (f64, f64, usize) {
+    let region = d.region();
+    let c = d.center().unwrap();
+    let ground = d.fluid_ground().unwrap();
+    let dx = region.dx as f64;
+    let (mut flow, mut laid, mut columns) = (0.0f64, 0.0f64, 0usize);
+    for xy in region.column_centres() {
+        if !region.inside(xy) {
+            continue;
+        }
+        let (x, y) = (c.x + xy.x as f64, c.y + xy.y as f64);
+        let depth = d.column_top_at(x, y).unwrap() - ground.height(x, y);
+        flow += depth / dx;
+        laid += (depth / dx - 0.5).ceil().max(0.0);
+        columns += 1;
+    }
+    (flow, laid, columns)
+}
+
 fn moving_count(s: &Stats) -> u64 {
-    s.sph_particles + s.inflow_particles + s.lid_particles
+    s.sph_particles + s.inflow_particles + s.lid_particles + s.pool_particles
 }
 
 fn sph_ids(d: &Domain) -> std::collections::HashSet<u32> {
@@ -99,6 +127,8 @@ fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
         let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
         let first = sph_ids(&d);
         let (mut lo, mut hi) = (sph0, sph0);
+        let (held, _, columns) = region_layers(&d);
+        let (mut pool_lo, mut pool_hi) = (s0.pool_particles, s0.pool_particles);
         for _ in 0..substeps {
             d.substep(1.0).unwrap();
             let s = d.stats();
@@ -106,7 +136,14 @@ fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
             assert_mass(&s, m0);
             lo = lo.min(s.sph_particles as f64);
             hi = hi.max(s.sph_particles as f64);
+            pool_lo = pool_lo.min(s.pool_particles);
+            pool_hi = pool_hi.max(s.pool_particles);
         }
+        println!(
+            "{solver:?}, wind toward {}°: the region's columns hold {held:.0}; pool {pool_lo}..{pool_hi}",
+            k * 45
+        );
+        assert!(pool_hi > pool_lo, "the pool was never drawn on");
         assert_ids_once(&d, n0 as usize);
         let spread = (hi - lo) / sph0;
         println!(
@@ -128,15 +165,16 @@ fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
                 k * 45
             );
         } else {
-            // Particles cross the threshold one by one (each at its own
-            // offset) as the flow carries them; the count varies by less
-            // than 2%.
-            assert!(
-                spread < 0.02,
-                "{solver:?}, wind toward {}°: SPH count varies by {:.2}%",
-                k * 45,
-                100.0 * spread
-            );
+            // Each column's air holds its depth to the top within a layer:
+            // the ring's columns enter with whole layers and the lid sheds
+            // their offset from the top as it goes (`domain::lid_offset`).
+            for n in [lo, hi] {
+                assert!(
+                    (n - held).abs() < columns as f64,
+                    "{solver:?}, wind toward {}°: {n} SPH particles where the {columns} columns hold {held:.0}",
+                    k * 45
+                );
+            }
         }
         // The flow carried particles out through the ring and others in:
         // SPH particles of the start left the set.
@@ -145,6 +183,40 @@ fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
         assert!(
             stayed < first.len(),
             "{solver:?}, wind toward {}°: no particle left the SPH set",
+            k * 45
+        );
+    }
+}
+
+/// Over flat ground every column holds the same layers, entries and exits
+/// pair up, and the SPH count varies by less than 2% (particles cross the
+/// threshold one by one, each at its own offset, as the flow carries them).
+#[test]
+fn over_flat_ground_the_sph_count_is_steady() {
+    for k in [0, 1, 3] {
+        let mut cfg = Config::default();
+        cfg.particle_spacing_m = 10.0;
+        cfg.half_extent_x_m = 50.0;
+        cfg.half_extent_y_m = 50.0;
+        cfg.height_m = 100.0;
+        cfg.max_wind_mps = 15.0;
+        let mut d = Domain::new(cfg).unwrap();
+        d.load_heightmap(flat()).unwrap();
+        let dir = (k as f32 * 45.0).to_radians();
+        d.set_global_wind(Vec3::new(12.0 * dir.sin(), 12.0 * dir.cos(), 0.0))
+            .unwrap();
+        let sph0 = d.stats().sph_particles as f64;
+        let (mut lo, mut hi) = (sph0, sph0);
+        for _ in 0..2000 {
+            d.substep(1.0).unwrap();
+            let n = d.stats().sph_particles as f64;
+            lo = lo.min(n);
+            hi = hi.max(n);
+        }
+        println!("flat, wind toward {}°: SPH count {lo}..{hi} of {sph0}", k * 45);
+        assert!(
+            (hi - lo) / sph0 < 0.02,
+            "flat, wind toward {}°: SPH count {lo}..{hi} of {sph0}",
             k * 45
         );
     }
@@ -164,6 +236,7 @@ fn moving(solver: Solver, boundary_layer: bool) {
     let (n0, m0, sph0) = (moving_count(&s0), s0.total_mass_kg, s0.sph_particles as f64);
     let (cx, cy) = d.terrain().unwrap().center();
     let (mut lo, mut hi) = (sph0, sph0);
+    let mut worst = 0.0f64;
     for k in 1..=100 {
         // 10 m per step towards the north-east: 1 km in all.
         let f = k as f64 * 10.0 / std::f64::consts::SQRT_2;
@@ -174,20 +247,24 @@ fn moving(solver: Solver, boundary_layer: bool) {
         assert_mass(&s, m0);
         lo = lo.min(s.sph_particles as f64);
         hi = hi.max(s.sph_particles as f64);
+        // Over the hills the region's columns deepen and shallow as it
+        // moves: the SPH set holds what the ring lays them with (at 300 m/s
+        // most of it has just entered).
+        let (_, held, _) = region_layers(&d);
+        worst = worst.max((s.sph_particles as f64 - held).abs() / held);
         assert!(
             min_clearance(&d) > 0.0,
             "{solver:?}, step {k}: a particle is below the terrain"
         );
     }
     assert_ids_once(&d, n0 as usize);
-    let spread = (hi - lo) / sph0;
     println!(
-        "{solver:?}, moving: SPH count {lo}..{hi} of {sph0} ({:.2}%)",
-        100.0 * spread
+        "{solver:?}, moving: SPH count {lo}..{hi} of {sph0}; at most {:.2}% off what the region's columns hold",
+        100.0 * worst
     );
     assert!(
-        spread < 0.02,
-        "{solver:?}: SPH count varies by {:.2}%",
-        100.0 * spread
+        worst < 0.02,
+        "{solver:?}: the SPH count is {:.2}% off what the region's columns hold",
+        100.0 * worst
     );
 }

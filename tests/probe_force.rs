@@ -3,7 +3,7 @@
 //! with its wing tips either side of the lift band's edge by the crest, the
 //! windward tip in rising air and the other in sinking air. The probes feel a
 //! rolling moment that lifts the windward wing, of the size that the two
-//! tips' own samples give through the drag law; the gradient at the centre
+//! tips' own samples give through the drag law; the gradient along the span
 //! gives the gust roll rate of the same sense (README, "What a sample
 //! holds").
 
@@ -83,13 +83,22 @@ fn a_wing_in_the_lift_band_rolls_the_glider_away_from_it() {
     let mean = (winds[0] + winds[1]) / 2.0;
     assert!((f.mean_wind - mean).length() < 1e-5);
 
-    // The same from the gradient at the centre, as the README has a flight
-    // model take it: in body axes (x forward = north, y right = east, z
-    // down), p_gust = ∂w/∂y, positive here, so that the aerodynamic roll
-    // rate p − p_gust is that of the windward (left) wing going down into
-    // the air: the roll damping lifts it, as the probes' moment does.
-    let g = d.sample(reference).unwrap().gradient;
-    let dw_up_dx = g[3 * 2] as f64; // ∂w_up/∂x_east
+    // The same from the gradient, as the README has a flight model take
+    // it: in body axes (x forward = north, y right = east, z down), p_gust
+    // = ∂w/∂y, positive here, so that the aerodynamic roll rate p − p_gust
+    // is that of the windward (left) wing going down into the air: the roll
+    // damping lifts it, as the probes' moment does. The gradient at one
+    // point carries the particles' noise, about ±0.02 1/s at this spacing
+    // (along the crest 50 m up it reads −0.068 to −0.001 1/s within 10 m),
+    // as large as this edge's 0.017 1/s across the span: the test takes its
+    // mean over the span, seven points 3 m apart, as a wing feels it.
+    let dw_up_dx = (-3..=3)
+        .map(|k| {
+            let p = DVec3::new(centre + 3.0 * k as f64, 0.0, z);
+            d.sample(p).unwrap().gradient[3 * 2] as f64 // ∂w_up/∂x_east
+        })
+        .sum::<f64>()
+        / 7.0;
     let p_gust = -dw_up_dx; // ∂w_down/∂y_right
     let across = (down - up) as f64 / (2.0 * half_span);
     println!("p_gust {p_gust:+.4} 1/s; the tips' difference over the span {across:+.4} 1/s");
