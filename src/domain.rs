@@ -144,7 +144,15 @@ impl Sim {
     /// The column's geometry and undisturbed flow.
     #[inline]
     pub fn column(&self) -> Column<'_> {
-        column_of(&self.ground, &self.top, self.anchor, &self.region, &self.params, self.supply, self.center_local())
+        column_of(
+            &self.ground,
+            &self.top,
+            self.anchor,
+            &self.region,
+            &self.params,
+            self.supply,
+            self.center_local(),
+        )
     }
 
     /// The frozen state of a ring (`Set::Ring`) or lid (`Set::Lid`)
@@ -176,7 +184,15 @@ impl Sim {
         f.agl.clear();
         f.density.clear();
         f.frozen_pressure.clear();
-        let column = column_of(&self.ground, &self.top, self.anchor, &region, &self.params, self.supply, c);
+        let column = column_of(
+            &self.ground,
+            &self.top,
+            self.anchor,
+            &region,
+            &self.params,
+            self.supply,
+            c,
+        );
         let (mut deepest, mut inside) = (0.0f32, 0usize);
         let mut n = 0u32;
         for xy in region.column_centres() {
@@ -273,7 +289,15 @@ impl Sim {
             anchor: self.anchor,
             center: self.center,
         };
-        let column = column_of(&self.ground, &self.top, self.anchor, &self.region, &self.params, self.supply, self.center_local());
+        let column = column_of(
+            &self.ground,
+            &self.top,
+            self.anchor,
+            &self.region,
+            &self.params,
+            self.supply,
+            self.center_local(),
+        );
         self.ghosts.lay(&column, &self.region, spec);
     }
 
@@ -443,7 +467,15 @@ impl Sim {
                 phase
             }
         };
-        let column = column_of(&self.ground, &self.top, anchor, &region, &params, self.supply, self.center_local());
+        let column = column_of(
+            &self.ground,
+            &self.top,
+            anchor,
+            &region,
+            &params,
+            self.supply,
+            self.center_local(),
+        );
         let terrain = &self.ground;
         let ground = |p: Vec2| terrain.height(anchor.x + p.x as f64, anchor.y + p.y as f64) as f32;
         let capacity = self.column_capacity;
@@ -470,7 +502,6 @@ impl Sim {
                     if set[j] == Set::Outflow && (!outflow || (j != i && id[j] < id[i])) {
                         *out = 1;
                     }
-
                 });
             });
         }
@@ -512,8 +543,7 @@ impl Sim {
                         // Over the ring upwind: onto its lattice.
                         let p = Vec2::new(pos.x, pos.y);
                         let at = column.place(p);
-                        *agl = lid_layer(*agl, dx)
-                            + lid_offset(&column, &at, dx, capacity);
+                        *agl = lid_layer(*agl, dx) + lid_offset(&column, &at, dx, capacity);
                         freeze(pos, vel, set, *agl);
                         return true;
                     }
@@ -592,7 +622,15 @@ impl Sim {
         let c = self.center_local();
         let (travel, drift) = (self.travel, self.wind_travel);
         let (old_travel, old_drift) = motion.old_travel;
-        let column = column_of(&self.ground, &self.top, self.anchor, &region, &params, self.supply, self.center_local());
+        let column = column_of(
+            &self.ground,
+            &self.top,
+            self.anchor,
+            &region,
+            &params,
+            self.supply,
+            self.center_local(),
+        );
         let wind = self.wind;
         let u = Vec2::new(wind.x, wind.y);
         let f = &mut self.fluid;
@@ -666,9 +704,14 @@ impl Sim {
                     if downstream {
                         let mut occupied = false;
                         let (pos, set) = (&f.pos, &f.set);
-                        f.grid.for_each_neighbour(pos, Vec3::new(p.x, p.y, st.z), 0.64 * dx * dx, |j, _, _| {
-                            occupied |= set[j] != Set::Parked;
-                        });
+                        f.grid.for_each_neighbour(
+                            pos,
+                            Vec3::new(p.x, p.y, st.z),
+                            0.64 * dx * dx,
+                            |j, _, _| {
+                                occupied |= set[j] != Set::Parked;
+                            },
+                        );
                         if occupied {
                             continue;
                         }
@@ -721,8 +764,16 @@ impl Motion {
 /// along the slice), and one more for the places between the samples unless
 /// the ground is flat; at most [`MAX_POOL_LAYERS`] times the flat ground's,
 /// at least that.
-fn column_capacity(ground: &HeightField, top: &ColumnTop, region: &Region, slice: Option<f64>) -> usize {
-    let (cols, rows) = (ground.cols(), if slice.is_some() { 1 } else { ground.rows() });
+fn column_capacity(
+    ground: &HeightField,
+    top: &ColumnTop,
+    region: &Region,
+    slice: Option<f64>,
+) -> usize {
+    let (cols, rows) = (
+        ground.cols(),
+        if slice.is_some() { 1 } else { ground.rows() },
+    );
     let stride = ((cols * rows) as f64 / 1.0e6).sqrt().ceil().max(1.0) as usize;
     let (ox, oy) = ground.origin();
     let (cx, cy) = ground.cell_size();
@@ -774,7 +825,12 @@ pub(crate) fn lid_layer(agl: f32, dx: f32) -> f32 {
 /// ridges 6.8% off rest density at the downwind side it swept into; 3
 /// spacings instead of 6 left 5.1%.)
 #[inline]
-pub(crate) fn lid_offset(column: &Column, at: &crate::boundary::Place, dx: f32, capacity: usize) -> f32 {
+pub(crate) fn lid_offset(
+    column: &Column,
+    at: &crate::boundary::Place,
+    dx: f32,
+    capacity: usize,
+) -> f32 {
     let depth = column.mass_depth(at);
     let n = layers_below(depth, dx, capacity);
     n as f32 * dx - depth
@@ -843,11 +899,25 @@ pub struct FrozenState {
 /// characteristic pressure, and the air that then left was slower still:
 /// the region ended at 8.6 m/s.
 #[inline]
-pub(crate) fn outflow_state(column: &Column, dx: f32, wind: Vec3, p: Vec2, agl: f32) -> FrozenState {
+pub(crate) fn outflow_state(
+    column: &Column,
+    dx: f32,
+    wind: Vec3,
+    p: Vec2,
+    agl: f32,
+) -> FrozenState {
     let at = column.place(p);
     let depth = column.mass_depth(&at);
     let h = column.ring_height(agl, depth);
-    let z = frozen_z(column.ground, column.anchor, p, at.ground, h, at.depth(), dx);
+    let z = frozen_z(
+        column.ground,
+        column.anchor,
+        p,
+        at.ground,
+        h,
+        at.depth(),
+        dx,
+    );
     let params = &column.params;
     let undisturbed = column.flow(p, &at, h, wind);
     let hydrostatic = params.hydrostatic(agl, depth);
@@ -884,7 +954,15 @@ pub(crate) fn frozen_state(
     } else {
         let h = column.ring_height(agl, depth);
         (
-            frozen_z(column.ground, column.anchor, p, at.ground, h, at.depth(), dx),
+            frozen_z(
+                column.ground,
+                column.anchor,
+                p,
+                at.ground,
+                h,
+                at.depth(),
+                dx,
+            ),
             h,
             agl,
         )

@@ -137,8 +137,8 @@ impl Domain {
         let xy = Vec2::new(local.x, local.y);
         let at = column.place(xy);
         let w = sim.wind;
-        let outer = column.flow(xy, &at, (fluid_z - at.ground as f64) as f32, w)
-            + Vec3::new(0.0, 0.0, w.z);
+        let outer =
+            column.flow(xy, &at, (fluid_z - at.ground as f64) as f32, w) + Vec3::new(0.0, 0.0, w.z);
         let global = Sample {
             wind: outer,
             density: rho0,

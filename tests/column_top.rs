@@ -118,7 +118,10 @@ fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
         for a in [-250.0, 0.0, 300.0] {
             let p = along(a);
             let g = ground(p.x, p.y);
-            let (j, at) = biggest_jump(&d, (0..900).map(|k| DVec3::new(p.x, p.y, g + 2.0 + k as f64)));
+            let (j, at) = biggest_jump(
+                &d,
+                (0..900).map(|k| DVec3::new(p.x, p.y, g + 2.0 + k as f64)),
+            );
             if j > worst.0 {
                 worst = (j, at, "vertical");
             }
@@ -129,7 +132,11 @@ fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
             // West (upwind) and south edges along x and y, east and north
             // (downwind) too.
             for (dx, dy) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0)] {
-                let start = if dx != 0.0 { foot.x as f64 } else { foot.y as f64 } - 300.0;
+                let start = if dx != 0.0 {
+                    foot.x as f64
+                } else {
+                    foot.y as f64
+                } - 300.0;
                 let line = (0..600).map(|k| {
                     let r = start + k as f64;
                     let (x, y) = (c.x + dx * r, c.y + dy * r);
@@ -147,11 +154,21 @@ fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
         let band = |lo: f64, hi: f64| {
             let n = (hi - lo) as usize / 5;
             (0..n)
-                .map(|k| d.sample(DVec3::new(p.x, p.y, g + lo + 5.0 * k as f64)).unwrap().wind.z as f64)
+                .map(|k| {
+                    d.sample(DVec3::new(p.x, p.y, g + lo + 5.0 * k as f64))
+                        .unwrap()
+                        .wind
+                        .z as f64
+                })
                 .sum::<f64>()
                 / n as f64
         };
-        let bands = [band(10.0, 60.0), band(150.0, 250.0), band(400.0, 500.0), band(700.0, 900.0)];
+        let bands = [
+            band(10.0, 60.0),
+            band(150.0, 250.0),
+            band(400.0, 500.0),
+            band(700.0, 900.0),
+        ];
         println!(
             "{preset:?} after {seconds} s: biggest 1 m jump {:.3} m/s ({} line, at {:.0?}, {:.0} m over the ground); \
              w over the windward slope by height (10–60, 150–250, 400–500, 700–900 m): {:.2?} m/s",
@@ -161,10 +178,20 @@ fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
             worst.1.z - ground(worst.1.x, worst.1.y),
             bands
         );
-        assert!(worst.0 <= 0.5, "{preset:?}: a sample jumps by {} m/s within 1 m", worst.0);
-        assert!(bands[0] > 0.5, "{preset:?}: no lift over the windward slope: {bands:?}");
+        assert!(
+            worst.0 <= 0.5,
+            "{preset:?}: a sample jumps by {} m/s within 1 m",
+            worst.0
+        );
+        assert!(
+            bands[0] > 0.5,
+            "{preset:?}: no lift over the windward slope: {bands:?}"
+        );
         for k in 1..bands.len() {
-            assert!(bands[k] < bands[k - 1], "{preset:?}: w does not decay with height: {bands:?}");
+            assert!(
+                bands[k] < bands[k - 1],
+                "{preset:?}: w does not decay with height: {bands:?}"
+            );
         }
         assert!(bands[3].abs() < 0.5, "{preset:?}: {bands:?}");
     }
@@ -185,7 +212,10 @@ fn the_column_top_follows_broad_terrain_and_flattens_over_narrow_hills() {
     flat_d.load_heightmap(flat()).unwrap();
     for x in [-500.0, 0.0, 300.0] {
         let top = flat_d.column_top_at(x, 0.0).unwrap();
-        assert!((top - 300.0).abs() < 1e-3, "flat ground: top {top} at x {x}");
+        assert!(
+            (top - 300.0).abs() < 1e-3,
+            "flat ground: top {top} at x {x}"
+        );
     }
     let d = ridge2d();
     let far = d.column_top_at(-590.0, 0.0).unwrap() - d.terrain_height(-590.0, 0.0).unwrap();
@@ -216,7 +246,11 @@ fn pine_fast_stays_within_bounds_for_300_s() {
         fastest = fastest.max(s.max_speed_mps);
         lo = lo.min(s.density_min);
         hi = hi.max(s.density_max);
-        assert!(s.max_speed_mps < 3.0 * 12.0, "second {t}: a particle at {} m/s", s.max_speed_mps);
+        assert!(
+            s.max_speed_mps < 3.0 * 12.0,
+            "second {t}: a particle at {} m/s",
+            s.max_speed_mps
+        );
         assert!(
             s.density_min > 0.9 * rest && s.density_max < 1.1 * rest,
             "second {t}: densities {}..{} kg/m³",

@@ -213,7 +213,10 @@ fn over_flat_ground_the_sph_count_is_steady() {
             lo = lo.min(n);
             hi = hi.max(n);
         }
-        println!("flat, wind toward {}°: SPH count {lo}..{hi} of {sph0}", k * 45);
+        println!(
+            "flat, wind toward {}°: SPH count {lo}..{hi} of {sph0}",
+            k * 45
+        );
         assert!(
             (hi - lo) / sph0 < 0.02,
             "flat, wind toward {}°: SPH count {lo}..{hi} of {sph0}",

@@ -433,13 +433,10 @@ impl Fluid {
     /// parked ones last, where no neighbour query finds them.
     pub fn sort(&mut self, radius: f32, dim: Dim) {
         let set = &self.set;
-        self.grid.build_without(
-            &self.pos,
-            radius,
-            dim == Dim::Two,
-            &mut self.perm,
-            |i| set[i] == Set::Parked,
-        );
+        self.grid
+            .build_without(&self.pos, radius, dim == Dim::Two, &mut self.perm, |i| {
+                set[i] == Set::Parked
+            });
         let perm = &self.perm;
         grid::permute(&mut self.pos, perm, &mut self.scratch_v);
         grid::permute(&mut self.vel, perm, &mut self.scratch_v);

@@ -254,7 +254,15 @@ pub(super) fn heights(sim: &mut Sim) {
     if !sim.params.boundary_layer() {
         return;
     }
-    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    let column = crate::domain::column_of(
+        &sim.ground,
+        &sim.top,
+        sim.anchor,
+        &sim.region,
+        &sim.params,
+        sim.supply,
+        sim.center_local(),
+    );
     let f = &mut sim.fluid;
     let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
     f.above.par_iter_mut().enumerate().for_each(|(i, z)| {
@@ -304,7 +312,15 @@ pub(super) fn open_boundary(sim: &mut Sim) {
     let k = sim.params.kernels;
     let impedance = sim.params.rho0 * sim.params.c;
     let (region, c) = (sim.region, sim.center_local());
-    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    let column = crate::domain::column_of(
+        &sim.ground,
+        &sim.top,
+        sim.anchor,
+        &sim.region,
+        &sim.params,
+        sim.supply,
+        sim.center_local(),
+    );
     let (dx, wind) = (sim.region.dx, sim.wind);
     let f = &mut sim.fluid;
     let (pos, vel, set, grid, pr, agl) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure, &f.agl);
@@ -374,7 +390,15 @@ pub(super) fn slip_lid(sim: &mut Sim) {
         return;
     }
     let k = sim.params.kernels;
-    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    let column = crate::domain::column_of(
+        &sim.ground,
+        &sim.top,
+        sim.anchor,
+        &sim.region,
+        &sim.params,
+        sim.supply,
+        sim.center_local(),
+    );
     // The substep about to be taken is about the last one's length.
     let relax = (sim.next_dt / LID_SLIP_S).min(1.0) as f32;
     let f = &mut sim.fluid;
@@ -733,7 +757,15 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
     let flat = sim.region.column_top();
     let (region, c, capacity) = (sim.region, sim.center_local(), sim.column_capacity);
     let phase = region.phase(sim.travel);
-    let column = crate::domain::column_of(&sim.ground, &sim.top, sim.anchor, &sim.region, &sim.params, sim.supply, sim.center_local());
+    let column = crate::domain::column_of(
+        &sim.ground,
+        &sim.top,
+        sim.anchor,
+        &sim.region,
+        &sim.params,
+        sim.supply,
+        sim.center_local(),
+    );
     let f = &mut sim.fluid;
     let set = &f.set;
     let ok = (
@@ -781,7 +813,8 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                     let at = column.place(p);
                     layer + crate::domain::lid_offset(&column, &at, dx, capacity)
                 } else {
-                    let relax = (-moved.length() / (crate::domain::LID_RELAXATION_SPACINGS * dx)).exp();
+                    let relax =
+                        (-moved.length() / (crate::domain::LID_RELAXATION_SPACINGS * dx)).exp();
                     layer + (*agl - layer) * relax
                 };
             }

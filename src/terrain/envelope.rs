@@ -132,7 +132,10 @@ impl HeightField {
                 }
             }
         }
-        let (wx, wy) = ((radius_m / cx).floor() as usize, (radius_m / cy).floor() as usize);
+        let (wx, wy) = (
+            (radius_m / cx).floor() as usize,
+            (radius_m / cy).floor() as usize,
+        );
         window(&mut w, cols, rows, wx, wy, max_over);
         window(&mut w, cols, rows, wx, wy, mean_over);
         let mut h: Vec<f32> = g
@@ -360,7 +363,10 @@ mod tests {
             .zip(t.heights())
             .map(|(a, b)| a - b)
             .fold(0.0f32, f32::max);
-        assert!(raised > 5.0, "the full envelope raises the hill by {raised} m");
+        assert!(
+            raised > 5.0,
+            "the full envelope raises the hill by {raised} m"
+        );
     }
 
     /// Around an 85° cliff the fluid's ground is the full envelope (every

@@ -56,14 +56,7 @@ const MAX_SPECTRAL_LENGTH: usize = 1 << 16;
 /// spectral grid's H/4: the velocity at Δz above the top holds no
 /// wavelength below about H + Δz (e^{−2π}), so cells of (H + Δz)/2 resolve
 /// it.
-const LEVELS: [(f64, usize); 6] = [
-    (0.0, 2),
-    (0.25, 2),
-    (0.5, 2),
-    (1.0, 4),
-    (2.0, 4),
-    (4.0, 8),
-];
+const LEVELS: [(f64, usize); 6] = [(0.0, 2), (0.25, 2), (0.5, 2), (1.0, 4), (2.0, 4), (4.0, 8)];
 /// Fixed-point iterations of the map, at most.
 const MAP_ITERATIONS: usize = 60;
 /// The relief broader than a Gaussian of this many column depths (standard
@@ -204,7 +197,11 @@ impl ColumnTop {
         let core = |s: f64| ((s / cell).ceil() as usize + 1).min(max);
         let (core_x, core_y) = (core(sx), if two_d { 1 } else { core(sy) });
         let cols = core_x.next_power_of_two().min(max);
-        let rows = if two_d { 1 } else { core_y.next_power_of_two().min(max) };
+        let rows = if two_d {
+            1
+        } else {
+            core_y.next_power_of_two().min(max)
+        };
         let x0 = gx0 - margin;
         let y0 = match slice_y {
             Some(y) => y,
@@ -315,7 +312,13 @@ impl ColumnTop {
     /// its gradient: the continued streamline, or the floor `min_depth`
     /// above the ground where that is higher (a smooth maximum).
     #[inline]
-    pub fn height(&self, x: f64, y: f64, ground: f64, ground_gradient: (f64, f64)) -> (f64, (f64, f64)) {
+    pub fn height(
+        &self,
+        x: f64,
+        y: f64,
+        ground: f64,
+        ground_gradient: (f64, f64),
+    ) -> (f64, (f64, f64)) {
         let y = if self.two_d { self.slice_y } else { y };
         let a = self.surface.at(x, y);
         let ga = self.surface.gradient(x, y);
@@ -332,7 +335,10 @@ impl ColumnTop {
             // a is ½ + d/2s, in b ½ − d/2s.
             let wa = 0.5 + 0.5 * d / s;
             let v = 0.5 * (a + b) + (d * d + s * s) / (4.0 * s);
-            (v, (wa * ga.0 + (1.0 - wa) * gb.0, wa * ga.1 + (1.0 - wa) * gb.1))
+            (
+                v,
+                (wa * ga.0 + (1.0 - wa) * gb.0, wa * ga.1 + (1.0 - wa) * gb.1),
+            )
         }
     }
 
@@ -378,7 +384,13 @@ impl ColumnTop {
             + self
                 .levels
                 .iter()
-                .map(|l| l.along_x.iter().chain(&l.along_y).map(Grid::bytes).sum::<usize>())
+                .map(|l| {
+                    l.along_x
+                        .iter()
+                        .chain(&l.along_y)
+                        .map(Grid::bytes)
+                        .sum::<usize>()
+                })
                 .sum::<usize>()
     }
 }
@@ -459,7 +471,14 @@ impl Fields {
     /// (η, ∂η/∂x, ∂η/∂y, T_xx, T_xy, T_yy) at (x, y).
     fn at(&self, x: f64, y: f64) -> [f64; 6] {
         if self.two_d {
-            [self.eta.at(x, y), self.ex.at(x, y), 0.0, self.txx.at(x, y), 0.0, 0.0]
+            [
+                self.eta.at(x, y),
+                self.ex.at(x, y),
+                0.0,
+                self.txx.at(x, y),
+                0.0,
+                0.0,
+            ]
         } else {
             [
                 self.eta.at(x, y),
@@ -530,7 +549,10 @@ impl Spectral {
     /// alone: exact for a field the filter has left without wavelengths
     /// below 2n cells.
     fn inverse_coarse(&self, s: &[C64], n: usize, filter: impl Fn(f64, f64) -> C64 + Sync) -> Grid {
-        let (nx, ny) = (n.min(self.cols), if self.rows == 1 { 1 } else { n.min(self.rows) });
+        let (nx, ny) = (
+            n.min(self.cols),
+            if self.rows == 1 { 1 } else { n.min(self.rows) },
+        );
         if nx == 1 && ny == 1 {
             return self.grid(self.inverse(s, filter));
         }
@@ -538,7 +560,11 @@ impl Spectral {
         // Bin index in the small grid of a wavenumber index of the large one,
         // for the wavenumbers both hold (the small grid's Nyquist left out).
         let fold = |i: usize, big: usize, small: usize| -> Option<usize> {
-            let f = if i <= big / 2 { i as i64 } else { i as i64 - big as i64 };
+            let f = if i <= big / 2 {
+                i as i64
+            } else {
+                i as i64 - big as i64
+            };
             if small == 1 {
                 return (f == 0).then_some(0);
             }
@@ -548,13 +574,18 @@ impl Spectral {
         let mut c = vec![C64::ZERO; cols * rows];
         let scale = 1.0 / (nx * ny) as f64;
         for j in 0..self.rows {
-            let Some(jj) = fold(j, self.rows, rows) else { continue };
+            let Some(jj) = fold(j, self.rows, rows) else {
+                continue;
+            };
             for i in 0..self.cols {
-                let Some(ii) = fold(i, self.cols, cols) else { continue };
+                let Some(ii) = fold(i, self.cols, cols) else {
+                    continue;
+                };
                 let k = j * self.cols + i;
                 let (kx, ky) = self.k(k);
                 let (v, w) = (s[k], filter(kx, ky));
-                c[jj * cols + ii] = C64::new(v.re * w.re - v.im * w.im, v.re * w.im + v.im * w.re).scale(scale);
+                c[jj * cols + ii] =
+                    C64::new(v.re * w.re - v.im * w.im, v.re * w.im + v.im * w.re).scale(scale);
             }
         }
         fft2(&mut c, cols, rows, true);
@@ -596,7 +627,10 @@ impl Spectral {
     /// Every `n`th node of a smooth field (n a power of two, at most the
     /// grid's sides).
     fn coarse(&self, v: Vec<f64>, n: usize) -> Grid {
-        let (nx, ny) = (n.min(self.cols), if self.rows == 1 { 1 } else { n.min(self.rows) });
+        let (nx, ny) = (
+            n.min(self.cols),
+            if self.rows == 1 { 1 } else { n.min(self.rows) },
+        );
         let (cols, rows) = (
             self.core.0.div_ceil(nx).min(self.cols / nx),
             self.core.1.div_ceil(ny).min(self.rows / ny),
@@ -682,7 +716,14 @@ impl Spectral {
     /// (none in linear theory; read at the map's point ξ(x)): the streamline
     /// at map height `depth`, and the potential flow's velocity there, per
     /// unit wind, J⁻ᵀ e_a − e_a with J the map's Jacobian, continued upward.
-    fn continue_to_top(&self, plane: &Plane, broad: &[f64], fine: Option<&[f64]>, depth: f64, top: &mut ColumnTop) {
+    fn continue_to_top(
+        &self,
+        plane: &Plane,
+        broad: &[f64],
+        fine: Option<&[f64]>,
+        depth: f64,
+        top: &mut ColumnTop,
+    ) {
         let two_d = self.rows == 1;
         let decay = |kx: f64, ky: f64| (-(kx.hypot(ky)) * depth).exp();
         // A part's fields at the top: η, ∂η/∂x_a = IFFT(i k_a η̂) and
@@ -716,7 +757,11 @@ impl Spectral {
                 txy: if two_d { Grid::default() } else { tensor(0, 1) },
                 tyy: if two_d { Grid::default() } else { tensor(1, 1) },
                 dx: self.grid(dx),
-                dy: if two_d { Grid::default() } else { self.grid(dy) },
+                dy: if two_d {
+                    Grid::default()
+                } else {
+                    self.grid(dy)
+                },
                 two_d,
             }
         };
@@ -888,8 +933,16 @@ mod tests {
         let top = ColumnTop::new(&g, 60.0, 10.0, Some(0.0));
         for x in [-500.0, -60.0, 0.0, 60.0, 500.0] {
             let (z, grad) = top.height(x, 0.0, 0.15 * x, (0.15, 0.0));
-            assert!((z - 0.15 * x - 60.0).abs() < 0.05, "x {x}: column {} m deep", z - 0.15 * x);
-            assert!((grad.0 - 0.15).abs() < 1e-3, "x {x}: top's slope {}", grad.0);
+            assert!(
+                (z - 0.15 * x - 60.0).abs() < 0.05,
+                "x {x}: column {} m deep",
+                z - 0.15 * x
+            );
+            assert!(
+                (grad.0 - 0.15).abs() < 1e-3,
+                "x {x}: top's slope {}",
+                grad.0
+            );
         }
         let plane = |x: f64, y: f64| 0.3 * x + 0.1 * y + 500.0;
         let g = HeightField::from_fn(201, 201, 200.0, -20_000.0, -20_000.0, plane).unwrap();
@@ -897,8 +950,15 @@ mod tests {
         for (x, y) in [(0.0, 0.0), (-400.0, 100.0), (300.0, -200.0)] {
             let ground = plane(x, y);
             let (z, grad) = top.height(x, y, ground, (0.3, 0.1));
-            assert!((z - ground - 300.0).abs() < 1.5, "({x}, {y}): column {} m deep", z - ground);
-            assert!((grad.0 - 0.3).abs() < 1e-3 && (grad.1 - 0.1).abs() < 1e-3, "{grad:?}");
+            assert!(
+                (z - ground - 300.0).abs() < 1.5,
+                "({x}, {y}): column {} m deep",
+                z - ground
+            );
+            assert!(
+                (grad.0 - 0.3).abs() < 1e-3 && (grad.1 - 0.1).abs() < 1e-3,
+                "{grad:?}"
+            );
         }
     }
 
