@@ -921,11 +921,8 @@ pub(crate) fn outflow_state(
     let params = &column.params;
     let undisturbed = column.flow(p, &at, h, wind);
     let hydrostatic = params.hydrostatic(agl, depth);
-    let density = if hydrostatic == 0.0 {
-        params.rho0
-    } else {
-        params.density(hydrostatic)
-    };
+    // ρ0 exactly where the pressure is 0 (1^(1/γ) is 1).
+    let density = params.density(hydrostatic);
     FrozenState {
         z,
         vel: undisturbed,
@@ -978,11 +975,8 @@ pub(crate) fn frozen_state(
         undisturbed
     };
     let hydrostatic = params.hydrostatic(mass_height, depth);
-    let density = if hydrostatic == 0.0 {
-        params.rho0
-    } else {
-        params.density(hydrostatic)
-    };
+    // ρ0 exactly where the pressure is 0 (1^(1/γ) is 1).
+    let density = params.density(hydrostatic);
     FrozenState {
         z,
         vel,
