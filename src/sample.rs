@@ -9,6 +9,23 @@
 //! that height above the fluid's ground, so that the air next to a steep
 //! face is the fluid's air next to its ground.
 //!
+//! The wind itself is read from the weighted least-squares linear fit of
+//! the neighbours' velocities (below), at the point: v̄ + F(x − x̄), exact
+//! for any linear field whatever the particles' arrangement, where the
+//! Shepard mean v̄ is the field at the weighted mean position x̄, which next
+//! to the ground lies up to a spacing above the point (over a semicircle at
+//! a/10 it read an exact potential flow 5–6% short at the surface, the fit
+//! 1.4–2.0%). Where the neighbours do not span the space (the correction
+//! matrix's determinant below [`MIN_CORRECTION_DET`]) the sample is the
+//! Shepard mean, blended in over the next [`MIN_CORRECTION_DET`] so that
+//! the wind has no step there.
+//!
+//! With the boundary layer, a point below the lowest particle layer
+//! ([`WALL_LEVEL_SPACINGS`] spacings above the ground) reads the wind at
+//! that level scaled by the log law, ln((z + z0)/z0) / ln((z_r + z0)/z0),
+//! its vertical gradient the log law's: a wall function, where the
+//! particles above the point would read the faster air above it.
+//!
 //! The wind's gradient is the first-order corrected SPH gradient (Bonet and
 //! Lok 1999) about the Shepard means at the point, v̄ = Σ W_j v_j / Σ W_j and
 //! x̄ = Σ W_j x_j / Σ W_j:
@@ -46,6 +63,12 @@ use glam::{DVec3, Mat3, Vec2, Vec3};
 /// support, about 0.5 next to the ground) the neighbours do not span the
 /// space: the gradient and the turbulence are reported as 0.
 const MIN_CORRECTION_DET: f32 = 0.05;
+
+/// The lowest resolved level, spacings above the fluid's ground: the lowest
+/// particle layer of the lattice stands half a spacing up, over the ghosts'
+/// wall at the surface. Below it, with the boundary layer, samples follow
+/// the log law from it (module documentation).
+pub const WALL_LEVEL_SPACINGS: f32 = 0.5;
 
 /// Where a sample's value came from.
 #[repr(u32)]
@@ -125,6 +148,38 @@ impl Domain {
         let y = if sim.two_d() { sim.anchor.y } else { point.y };
         let ground = sim.terrain.height(point.x, y);
         let agl = point.z - ground;
+        let params = &sim.params;
+        let level = (WALL_LEVEL_SPACINGS * sim.region.dx) as f64;
+        if params.boundary_layer() && agl >= 0.0 && agl < level {
+            // The wall function: the wind at the lowest resolved level, the
+            // log law below it (module documentation).
+            let at_level = self.sample_over(point.x, y, ground, level)?;
+            let (z, zr) = (agl as f32, level as f32);
+            let (f, fr) = (params.wind_factor(z), params.wind_factor(zr));
+            let ratio = f / fr;
+            // d/dz of ln((z + z0)/z0)·log_ref.
+            let shear = params.log_ref / (z + params.z0) / fr;
+            let w = at_level.wind;
+            let mut gradient = at_level.gradient;
+            for i in 0..3 {
+                gradient[3 * i] *= ratio;
+                gradient[3 * i + 1] *= ratio;
+                gradient[3 * i + 2] = w[i] * shear;
+            }
+            return Ok(Sample {
+                wind: w * ratio,
+                gradient,
+                ..at_level
+            });
+        }
+        self.sample_over(point.x, y, ground, agl)
+    }
+
+    /// [`Domain::sample`] at `agl` above the terrain `ground` at (x, y), from
+    /// the particles (no wall function).
+    fn sample_over(&self, x: f64, y: f64, ground: f64, agl: f64) -> Result<Sample> {
+        let sim = self.sim()?;
+        let point = DVec3::new(x, y, ground + agl);
         // The fluid stands on its own ground, never below the terrain
         // (`Domain::fluid_ground`), in columns that follow it: a point this
         // high above the terrain is read as high above the fluid's ground.
@@ -197,13 +252,15 @@ impl Domain {
             Source::Inflow
         };
         let (mean_v, mean_x) = (sv / sw, sx / sw);
-        let (gradient, turbulence) = linear_part(sim, local, mean_v, mean_x);
-        let g = gradient.to_cols_array();
+        let fit = linear_part(sim, local, mean_v, mean_x);
+        // The fit's value at the point (relative positions: the point is 0).
+        let wind = mean_v - (fit.field * mean_x) * fit.weight;
+        let g = fit.gradient.to_cols_array();
         let keep = 1.0 - fade;
         Ok(Sample {
-            wind: mean_v * keep + outer * fade,
+            wind: wind * keep + outer * fade,
             density: (sr / sw) * keep + rho0 * fade,
-            turbulence: turbulence * keep,
+            turbulence: fit.turbulence * keep,
             // Column-major to row-major.
             gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]].map(|v| v * keep),
             source,
@@ -218,10 +275,23 @@ fn smoothstep(t: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// The corrected gradient at `local` and the turbulence intensity (module
-/// documentation), from the Shepard means of the velocity and of the position
-/// relative to `local`. Zero where the neighbours do not span the space.
-fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3) -> (Mat3, f32) {
+/// The linear part of the flow about the Shepard means ([`linear_part`]).
+struct Linear {
+    /// The corrected SPH gradient; 0 where the neighbours do not span the
+    /// space.
+    gradient: Mat3,
+    /// The weighted least-squares fit F: v ≈ v̄ + F(x − x̄).
+    field: Mat3,
+    /// How far the fit is trusted, 0 to 1: 0 at and below the correction
+    /// matrix's determinant [`MIN_CORRECTION_DET`], 1 from twice it.
+    weight: f32,
+    turbulence: f32,
+}
+
+/// The corrected gradient at `local`, the least-squares linear fit and the
+/// turbulence intensity (module documentation), from the Shepard means of
+/// the velocity and of the position relative to `local`.
+fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3) -> Linear {
     let f = &sim.fluid;
     let p = sim.params;
     let k = p.kernels;
@@ -268,8 +338,14 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
         s.y_axis.y = sw;
     }
     let det = m.determinant();
+    let none = Linear {
+        gradient: Mat3::ZERO,
+        field: Mat3::ZERO,
+        weight: 0.0,
+        turbulence: 0.0,
+    };
     if det.is_nan() || det <= MIN_CORRECTION_DET {
-        return (Mat3::ZERO, 0.0);
+        return none;
     }
     let gradient = a * m.inverse();
     // Turbulence: the weighted RMS about the least-squares linear field,
@@ -278,6 +354,10 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
     // E[Σ w e²] = σ² (Σw − Σw²/Σw − tr(S⁻¹ S₂)) exactly.
     let s_inv = s.inverse();
     let fit = c * s_inv;
+    if !fit.is_finite() {
+        return Linear { gradient, ..none };
+    }
+    let weight = smoothstep((det - MIN_CORRECTION_DET) / MIN_CORRECTION_DET);
     let dof = sw - sw2 / sw - trace(s_inv * s2);
     let mut sq = 0.0f32;
     f.grid.for_each_range(local, |range| {
@@ -290,10 +370,17 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
             }
         }
     });
-    if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
-        return (gradient, 0.0);
+    let turbulence = if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
+        0.0
+    } else {
+        (sq / dof).sqrt()
+    };
+    Linear {
+        gradient,
+        field: fit,
+        weight,
+        turbulence,
     }
-    (gradient, (sq / dof).sqrt())
 }
 
 fn trace(m: Mat3) -> f32 {
@@ -522,9 +609,16 @@ mod tests {
                     "{dim:?} at {p}: turbulence {}",
                     s.turbulence
                 );
-                // The Shepard wind itself is the field at the weighted mean
-                // position, within a fraction of the spacing.
-                assert!((s.wind - field(d.sim().unwrap().to_local(p))).length() < 0.05 * 10.0);
+                // The wind is the fit's value at the point: the field there,
+                // to the rounding of f32 sums of 12 m/s (1e-5 relative over
+                // some 100 neighbours). The Shepard mean, the field at the
+                // weighted mean position, is 0.1–0.3 m/s off 5 m up.
+                let exact = field(d.sim().unwrap().to_local(p));
+                assert!(
+                    (s.wind - exact).length() < 2e-3,
+                    "{dim:?} at {p}: wind {}, the field there {exact}",
+                    s.wind
+                );
             }
             // Outside the particles: no gradient, no turbulence.
             let far = d.sample(DVec3::new(0.0, 0.0, 1000.0)).unwrap();
@@ -532,6 +626,64 @@ mod tests {
                 (far.source, far.gradient, far.turbulence),
                 (Source::Global, [0.0; 9], 0.0)
             );
+        }
+    }
+
+    /// With the boundary layer, points below the lowest particle layer read
+    /// the wind at that level scaled by the log law, and the log law's
+    /// shear. Imposed: the ring's own profile on every particle, over a
+    /// lattice jittered by 3 m. The level's reading is the linear fit
+    /// through a profile that curves over the support, a few percent off it
+    /// (1.2% in 3D, 3.2% in 2D measured here); the bound is the 5%
+    /// on the profile. The particles' own reading at 1 m, which the wall
+    /// function replaces, is 27–44% fast here: the air above the point.
+    #[test]
+    fn below_the_lowest_layer_the_boundary_layer_follows_the_log_law() {
+        for dim in [Dim::Three, Dim::Two] {
+            let mut cfg = Config::default();
+            cfg.dim = dim;
+            cfg.flags = cfg.flags.with(crate::Flags::BOUNDARY_LAYER, true);
+            cfg.particle_spacing_m = 10.0;
+            cfg.half_extent_x_m = 100.0;
+            cfg.half_extent_y_m = 100.0;
+            cfg.height_m = 200.0;
+            let mut d = Domain::new(cfg).unwrap();
+            let flat = HeightField::new(vec![0.0; 4], 2, 2, 4000.0, 4000.0, -2000.0, -2000.0);
+            d.load_heightmap(flat.unwrap()).unwrap();
+            d.perturb(3.0, 7).unwrap();
+            let p = d.params().unwrap();
+            let u = 12.0f32;
+            let profile = |z: f32| u * p.wind_factor(z);
+            impose(&mut d, |x, _| Vec3::new(profile(x.z), 0.0, 0.0));
+            let level = WALL_LEVEL_SPACINGS * 10.0;
+            for (x, y) in [(-40.0, -30.0), (-5.0, 0.0), (33.0, 25.0)] {
+                let y = if dim == Dim::Two { 0.0 } else { y };
+                let at = |z: f32| d.sample(DVec3::new(x, y, z as f64)).unwrap();
+                let r = at(level);
+                assert_eq!(r.source, Source::Sph);
+                for z in [0.5f32, 1.0, 2.0, 3.0, 4.0, 4.99] {
+                    let s = at(z);
+                    let ratio = p.wind_factor(z) / p.wind_factor(level);
+                    // The log law's shape below the level, to f32 rounding.
+                    assert!(
+                        (s.wind - r.wind * ratio).length() < 1e-5 * u,
+                        "{dim:?} ({x}, {y}, {z}): {} against {} × {ratio}",
+                        s.wind,
+                        r.wind
+                    );
+                    let shear = r.wind.x * p.log_ref / (z + p.z0) / p.wind_factor(level);
+                    assert!((s.gradient[2] - shear).abs() < 1e-5 * shear);
+                    assert!(
+                        (s.wind.x - profile(z)).abs() < 0.05 * profile(z),
+                        "{dim:?} ({x}, {y}, {z}): {} m/s, the log law {}",
+                        s.wind.x,
+                        profile(z)
+                    );
+                    assert_eq!((s.source, s.density), (r.source, r.density));
+                }
+                // At the ground itself the log law's wind is 0.
+                assert_eq!(at(0.0).wind, Vec3::ZERO);
+            }
         }
     }
 
