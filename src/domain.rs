@@ -820,10 +820,16 @@ pub(crate) fn lid_layer(agl: f32, dx: f32) -> f32 {
 /// density there. Over the ring (which the pool keeps on the lattice) the
 /// lid keeps this offset, so that ring and lid are one lattice; over the
 /// region it sheds it over [`LID_RELAXATION_SPACINGS`] spacings of travel,
-/// and the SPH fluid under it follows the top's smooth surface. (Keeping it
-/// over the upwind ring alone left a domain circling at 250 m/s over 30°
-/// ridges 6.8% off rest density at the downwind side it swept into; 3
-/// spacings instead of 6 left 5.1%.)
+/// and the SPH fluid under it follows the top's smooth surface. A lid that
+/// has shed it and passes over the ring keeps shedding within a support
+/// radius of the region, where the air under it is the air that left the
+/// region, off the lattice, and the SPH air at the edge feels it; beyond, it
+/// takes the lattice again. (Keeping it over the upwind ring alone left a
+/// domain circling at 250 m/s over 30° ridges 6.8% off rest density at the
+/// downwind side it swept into; 3 spacings instead of 6 left 5.1%. Taking
+/// the lattice again right at the region's edge left the topmost SPH
+/// particle next to `pine`'s downwind edge 14% off; keeping the smooth top
+/// wherever outflow was near, 7.5% in the circling domain.)
 #[inline]
 pub(crate) fn lid_offset(
     column: &Column,

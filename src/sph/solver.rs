@@ -757,6 +757,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
     let flat = sim.region.column_top();
     let (region, c, capacity) = (sim.region, sim.center_local(), sim.column_capacity);
     let phase = region.phase(sim.travel);
+    let reach = params.kernels.h;
     let column = crate::domain::column_of(
         &sim.ground,
         &sim.top,
@@ -800,15 +801,25 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 return x.is_finite();
             }
             let moved = step * params.wind_factor(kinematic);
-            let p = Vec2::new(x.x, x.y) + moved;
+            let from = Vec2::new(x.x, x.y);
+            let p = from + moved;
             if s == Set::Lid {
                 // Over the ring the lid continues the ring's lattice (on
                 // every side: a moving domain sweeps downwind ring columns
                 // into the region too); over the region it sheds that
-                // offset as it goes.
+                // offset as it goes. Within a support radius of the region
+                // a lid that has shed it keeps shedding: the air under it
+                // is the air that left the region, off the lattice, and the
+                // SPH air at the region's edge feels it.
                 let rel = p - c;
                 let layer = crate::domain::lid_layer(*agl, dx);
-                let lattice = !region.inside_at(rel, phase);
+                let on_lattice = || {
+                    let at = column.place(from);
+                    let on = layer + crate::domain::lid_offset(&column, &at, dx, capacity);
+                    (*agl - on).abs() < 1e-3 * dx
+                };
+                let lattice = !region.inside_at(rel, phase)
+                    && (region.inside_by_margin(rel, phase, reach) || on_lattice());
                 *agl = if lattice {
                     let at = column.place(p);
                     layer + crate::domain::lid_offset(&column, &at, dx, capacity)
