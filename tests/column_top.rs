@@ -100,12 +100,31 @@ fn biggest_jump(d: &Domain, points: impl Iterator<Item = DVec3>) -> (f32, DVec3)
 /// global wind, jumps by metres per second (4.0 to 0 m/s at the old top).
 /// And above the windward slope the vertical wind decays with height, as
 /// over a hill in the open atmosphere: each band's mean below the one
-/// under it, the highest under 0.5 m/s.
+/// under it, the highest under 0.5 m/s. On the way, after every second, the
+/// bounds of [`pine_fast_stays_within_bounds_for_300_s`]: no SPH density
+/// beyond ±10% of rest (the lid taking the ring's lattice right at the
+/// region's downwind edge put the topmost SPH particle next to it 14% off
+/// at second 8) and no particle faster than 3 U.
 #[test]
 fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
-    for (preset, seconds) in [(Preset::Fast, 40.0), (Preset::Balanced, 20.0)] {
+    for (preset, seconds) in [(Preset::Fast, 40), (Preset::Balanced, 20)] {
         let (mut d, crest, toward) = pine(Config::preset(preset));
-        d.step(seconds).unwrap();
+        let rest = d.config().rest_density_kgm3;
+        for t in 1..=seconds {
+            d.step(1.0).unwrap();
+            let s = d.stats();
+            assert!(
+                s.density_min > 0.9 * rest && s.density_max < 1.1 * rest,
+                "{preset:?}, second {t}: densities {}..{} kg/m³",
+                s.density_min,
+                s.density_max
+            );
+            assert!(
+                s.max_speed_mps < 3.0 * 12.0,
+                "{preset:?}, second {t}: a particle at {} m/s",
+                s.max_speed_mps
+            );
+        }
         let ground = |x: f64, y: f64| d.terrain_height(x, y).unwrap();
         let along = |a: f64| {
             DVec3::new(
