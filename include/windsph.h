@@ -150,7 +150,9 @@ typedef uint32_t WsphPreset;
 
 // The air at one point.
 typedef struct WsphSample {
-  // Air velocity, m/s ENU.
+  // Air velocity, m/s ENU: the local linear fit of the particles'
+  // velocities, taken at the point; with `BOUNDARY_LAYER`, below the
+  // lowest particle layer (half a spacing up), the log law from it.
   float wind_mps[3];
   float density_kgm3;
   // Local turbulence intensity, m/s: the kernel-weighted RMS of the

@@ -169,7 +169,9 @@ pub struct WsphConfig {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct WsphSample {
-    /// Air velocity, m/s ENU.
+    /// Air velocity, m/s ENU: the local linear fit of the particles'
+    /// velocities, taken at the point; with `BOUNDARY_LAYER`, below the
+    /// lowest particle layer (half a spacing up), the log law from it.
     pub wind_mps: [f32; 3],
     pub density_kgm3: f32,
     /// Local turbulence intensity, m/s: the kernel-weighted RMS of the
