@@ -250,9 +250,12 @@ fn the_column_top_follows_broad_terrain_and_flattens_over_narrow_hills() {
 /// `pine` under `FAST` for 300 s of flow: no SPH particle ever faster than
 /// three times the wind (36 m/s; the crest's speed-up is some 1.5 U) and no
 /// SPH density outside ±10% of rest, checked after every second, with every
-/// step `Ok`. Behind `--ignored`: about 7 minutes on two cores. Not met
-/// yet: a single particle next to the downwind ring edge reads 1.055 kg/m³
-/// at second 8 (docs/physics.md, "Known limits").
+/// step `Ok`. Behind `--ignored`: about 7 minutes on two cores (CI checks
+/// the same bounds over the first 40 s, in
+/// [`pine_samples_have_no_edges_and_the_lift_decays_with_height`]).
+/// Measured: fastest 21.46 m/s, densities 1.134–1.260 kg/m³ (rest 1.225);
+/// with the lid taking the ring's lattice right at the region's edge, a
+/// single particle next to the downwind edge read 1.055 kg/m³ at second 8.
 #[test]
 #[ignore = "300 s of pine under FAST, about 7 minutes on two cores: cargo test --release --test column_top -- --ignored --nocapture"]
 fn pine_fast_stays_within_bounds_for_300_s() {
