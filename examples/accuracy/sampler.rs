@@ -1,18 +1,18 @@
 //! What the sampler can report of the exact flows: potential flow over the
 //! semicircle (2D) and the hemisphere (3D) put on the fill's particle
 //! layout (terrain-following columns of one spacing, layers at (k + ½)Δ
-//! above the ground), then read as `Domain::sample` reads the particles: a
-//! Shepard average with the poly6 weight (h² − r²)³ over the fluid within
-//! the support h = ratio·Δ. Averaged over the lattice's horizontal offsets
-//! (8 in 2D, 4 × 4 in 3D), as a moving flow passes them.
+//! above the ground), then read two ways with the poly6 weight (h² − r²)³
+//! over the fluid within the support h = ratio·Δ: a Shepard average, and the
+//! linear reading that `Domain::sample` gives (moving least squares: the
+//! weighted least-squares plane through their speeds, with the same weights,
+//! taken at the point). Averaged over the lattice's horizontal offsets (8 in
+//! 2D, 4 × 4 in 3D), as a moving flow passes them.
 //!
-//! Even with every particle's velocity exact, the sample at the surface
-//! averages the flow over the support above it, where the speed falls from
-//! its surface value: the floor of the error at the surface at a spacing,
-//! whatever the solver. Beside it, a linear reading of the same particles
-//! (moving least squares: the weighted least-squares plane through their
-//! speeds, with the same weights, taken at the point), which a first-order
-//! corrected sample would give.
+//! Even with every particle's velocity exact, a Shepard average at the
+//! surface averages the flow over the support above it, where the speed falls
+//! from its surface value; the linear reading takes the slope of that fall
+//! and leaves only its curvature: the floor of each one's error at the
+//! surface at a spacing, whatever the solver.
 //!
 //! ```text
 //! cargo run --release --example accuracy -- sampler-limit
