@@ -524,10 +524,11 @@ mod tests {
 
     /// Flat ground at 0 m; 10 m spacing, the region 200 m across and high,
     /// the SPH particles displaced by up to 3 m so that the lattice's
-    /// symmetry helps nothing.
-    fn domain(dim: Dim) -> Domain {
+    /// symmetry helps nothing; the default flags and `flags`.
+    fn domain_with(dim: Dim, flags: crate::Flags) -> Domain {
         let mut cfg = Config::default();
         cfg.dim = dim;
+        cfg.flags = cfg.flags.with(flags, true);
         cfg.particle_spacing_m = 10.0;
         cfg.half_extent_x_m = 100.0;
         cfg.half_extent_y_m = 100.0;
@@ -537,6 +538,10 @@ mod tests {
         d.load_heightmap(flat.unwrap()).unwrap();
         d.perturb(3.0, 7).unwrap();
         d
+    }
+
+    fn domain(dim: Dim) -> Domain {
+        domain_with(dim, crate::Flags(0))
     }
 
     /// Sets every particle's velocity to `field` of its local position.
@@ -640,17 +645,7 @@ mod tests {
     #[test]
     fn below_the_lowest_layer_the_boundary_layer_follows_the_log_law() {
         for dim in [Dim::Three, Dim::Two] {
-            let mut cfg = Config::default();
-            cfg.dim = dim;
-            cfg.flags = cfg.flags.with(crate::Flags::BOUNDARY_LAYER, true);
-            cfg.particle_spacing_m = 10.0;
-            cfg.half_extent_x_m = 100.0;
-            cfg.half_extent_y_m = 100.0;
-            cfg.height_m = 200.0;
-            let mut d = Domain::new(cfg).unwrap();
-            let flat = HeightField::new(vec![0.0; 4], 2, 2, 4000.0, 4000.0, -2000.0, -2000.0);
-            d.load_heightmap(flat.unwrap()).unwrap();
-            d.perturb(3.0, 7).unwrap();
+            let mut d = domain_with(dim, crate::Flags::BOUNDARY_LAYER);
             let p = d.params().unwrap();
             let u = 12.0f32;
             let profile = |z: f32| u * p.wind_factor(z);
