@@ -35,15 +35,17 @@
 // `WsphConfig.flags`: the global wind force (default on).
 #define WSPH_FLAG_WIND_DRIVE (1 << 2)
 
-// `WsphConfig.flags`: viscosity (default on).
+// `WsphConfig.flags`: viscosity (default on): ν = α·c·Δ/8, or with
+// WSPH_FLAG_BOUNDARY_LAYER the boundary layer's eddy viscosity in its place.
 #define WSPH_FLAG_VISCOSITY (1 << 3)
 
 // `WsphConfig.flags`: the neutral atmospheric boundary layer. The global
 // wind is the wind at `reference_height_m` above ground; the ring, the lid
 // and samples outside the region carry the logarithmic profile
 // u(z) = |wind|·ln((z + z0)/z0)/ln((z_ref + z0)/z0), z0 = `roughness_length_m`;
-// the ground takes the rough wall's shear stress and an eddy viscosity
-// κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
+// the ground takes the rough wall's shear stress and, with
+// WSPH_FLAG_VISCOSITY, an eddy viscosity κ·u*·(z + z0) carries it up in place
+// of α's. Refused with WSPH_WALL_NO_SLIP.
 #define WSPH_FLAG_BOUNDARY_LAYER (1 << 4)
 
 // `WsphConfig.flags`: the fluid stands on the terrain as loaded. Without it
@@ -118,7 +120,8 @@ typedef struct WsphConfig {
   double smoothing_ratio;
   // Largest expected wind, m/s (default 30); sound speed = 10 × max(this, |wind|).
   double max_wind_mps;
-  // Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2).
+  // Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not used with
+  // WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
   double viscosity_alpha;
   // Rest density of air, kg/m³ (default 1.225).
   double rest_density_kgm3;

@@ -96,13 +96,17 @@ impl Flags {
     /// The global wind force: a uniform body force that relaxes the mean
     /// SPH wind towards the global wind with `wind_relaxation_s`.
     pub const WIND_DRIVE: Flags = Flags(1 << 2);
-    /// Physical (artificial) viscosity, eq. 44.
+    /// Viscosity, eq. 44: the artificial ν = α·c·Δ/8, or with
+    /// [`Flags::BOUNDARY_LAYER`] the boundary layer's eddy viscosity in its
+    /// place.
     pub const VISCOSITY: Flags = Flags(1 << 3);
     /// The neutral atmospheric boundary layer: the ring and the lid carry the
     /// logarithmic profile u(z) = (u*/κ) ln((z + z0)/z0) through the global
     /// wind at `reference_height_m`, the ground takes the rough wall's shear
-    /// stress, and an eddy viscosity κ u* (z + z0) carries it up (see
-    /// docs/physics.md). Free-slip walls only.
+    /// stress, and (with [`Flags::VISCOSITY`]) an eddy viscosity
+    /// κ u* (z + z0) carries it up, in place of the artificial viscosity,
+    /// which near the ground would be many times larger and flatten the
+    /// profile (see docs/physics.md). Free-slip walls only.
     pub const BOUNDARY_LAYER: Flags = Flags(1 << 4);
     /// The fluid stands on the terrain as loaded, steep faces and kinks
     /// included, instead of the envelope it takes there
@@ -157,7 +161,8 @@ pub struct Config {
     pub max_wind_mps: f64,
     /// Dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8 (default 0.2:
     /// below ~0.1 a weakly damped mode of the bounded column grows from
-    /// rounding noise, see docs/physics.md).
+    /// rounding noise, see docs/physics.md). Not used with
+    /// [`Flags::BOUNDARY_LAYER`], whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
     /// Rest density of air, kg/m³ (default 1.225, ISA sea level).
     pub rest_density_kgm3: f64,

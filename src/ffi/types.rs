@@ -52,14 +52,16 @@ pub const WSPH_FLAG_GRAVITY: u32 = 1 << 0;
 pub const WSPH_FLAG_NEAR_DENSITY: u32 = 1 << 1;
 /// `WsphConfig.flags`: the global wind force (default on).
 pub const WSPH_FLAG_WIND_DRIVE: u32 = 1 << 2;
-/// `WsphConfig.flags`: viscosity (default on).
+/// `WsphConfig.flags`: viscosity (default on): ν = α·c·Δ/8, or with
+/// WSPH_FLAG_BOUNDARY_LAYER the boundary layer's eddy viscosity in its place.
 pub const WSPH_FLAG_VISCOSITY: u32 = 1 << 3;
 /// `WsphConfig.flags`: the neutral atmospheric boundary layer. The global
 /// wind is the wind at `reference_height_m` above ground; the ring, the lid
 /// and samples outside the region carry the logarithmic profile
 /// u(z) = |wind|·ln((z + z0)/z0)/ln((z_ref + z0)/z0), z0 = `roughness_length_m`;
-/// the ground takes the rough wall's shear stress and an eddy viscosity
-/// κ·u*·(z + z0) carries it up. Refused with WSPH_WALL_NO_SLIP.
+/// the ground takes the rough wall's shear stress and, with
+/// WSPH_FLAG_VISCOSITY, an eddy viscosity κ·u*·(z + z0) carries it up in place
+/// of α's. Refused with WSPH_WALL_NO_SLIP.
 pub const WSPH_FLAG_BOUNDARY_LAYER: u32 = 1 << 4;
 /// `WsphConfig.flags`: the fluid stands on the terrain as loaded. Without it
 /// (default) it stands on an envelope of the terrain, never below it, at most
@@ -138,7 +140,8 @@ pub struct WsphConfig {
     pub smoothing_ratio: f64,
     /// Largest expected wind, m/s (default 30); sound speed = 10 × max(this, |wind|).
     pub max_wind_mps: f64,
-    /// Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2).
+    /// Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not used with
+    /// WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
     /// Rest density of air, kg/m³ (default 1.225).
     pub rest_density_kgm3: f64,

@@ -54,7 +54,8 @@ pub struct Params {
     pub c: f32,
     /// Tait stiffness B = ρ0 c² / γ.
     pub b: f32,
-    /// Kinematic viscosity, m²/s (0 when the flag is off).
+    /// Artificial kinematic viscosity α·c·Δ/8, m²/s (0 when `VISCOSITY` is
+    /// off, and with the boundary layer, whose eddy viscosity replaces it).
     pub nu: f32,
     /// Near pressure per near density, m²/s² (0 when the flag is off).
     pub near_k: f32,
@@ -73,11 +74,14 @@ pub struct Params {
     /// Boundary layer: 1 / ln((z_ref + z0)/z0), so that the profile's wind
     /// is the global wind at the reference height.
     pub log_ref: f32,
-    /// Boundary layer: eddy viscosity per metre of height, κ·u*, m/s, with
-    /// u* = κ·|wind|·`log_ref` (set with the wind).
+    /// Boundary layer with `VISCOSITY`: eddy viscosity per metre of height,
+    /// κ·u*, m/s, with u* = κ·|wind|·`log_ref` (set with the wind; 0 when
+    /// either flag is off).
     pub eddy_rate: f32,
     max_wind: f32,
     alpha: f32,
+    /// Whether the viscosity is the boundary layer's eddy viscosity.
+    eddy: bool,
     near_stiffness: f32,
 }
 
@@ -86,6 +90,8 @@ impl Params {
         let dx = cfg.particle_spacing_m;
         let kernels = Kernels::new(cfg.dim, cfg.support_radius());
         let rho0 = cfg.rest_density_kgm3 as f32;
+        let viscous = cfg.flags.contains(Flags::VISCOSITY);
+        let eddy = viscous && cfg.flags.contains(Flags::BOUNDARY_LAYER);
         let mut p = Params {
             dim: cfg.dim,
             dx: dx as f32,
@@ -116,11 +122,16 @@ impl Params {
             log_ref: 1.0,
             eddy_rate: 0.0,
             max_wind: cfg.max_wind_mps as f32,
-            alpha: if cfg.flags.contains(Flags::VISCOSITY) {
+            // With the boundary layer the air's viscosity is its eddy
+            // viscosity: α's, tied to the artificial sound speed, would be
+            // 7–40 times larger near the ground and flatten the profile
+            // (docs/physics.md).
+            alpha: if viscous && !eddy {
                 cfg.viscosity_alpha as f32
             } else {
                 0.0
             },
+            eddy,
             near_stiffness: if cfg.flags.contains(Flags::NEAR_DENSITY) {
                 cfg.near_stiffness as f32
             } else {
@@ -153,7 +164,7 @@ impl Params {
     }
 
     /// Eddy viscosity at `height` above ground, κ·u*·(z + z0), m²/s (0
-    /// without the boundary layer).
+    /// without the boundary layer or without `VISCOSITY`).
     #[inline(always)]
     pub fn eddy_viscosity(&self, height: f32) -> f32 {
         self.eddy_rate * (height.max(0.0) + self.z0)
@@ -166,7 +177,7 @@ impl Params {
         self.b = self.rho0 * self.c * self.c / GAMMA;
         self.nu = self.alpha * self.c * self.dx / 8.0;
         self.near_k = self.near_stiffness * self.c * self.c;
-        if self.boundary_layer() {
+        if self.eddy {
             let u_star = KARMAN * speed * self.log_ref;
             self.eddy_rate = KARMAN * u_star;
         }
@@ -448,5 +459,37 @@ impl Fluid {
         if !self.pressure_rate.is_empty() {
             grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With the boundary layer the viscosity is the eddy viscosity alone
+    /// (κu*(z + z0), u* from the wind at the reference height), in place
+    /// of α's; `VISCOSITY` off leaves neither.
+    #[test]
+    fn the_boundary_layer_replaces_the_artificial_viscosity() {
+        let params = |bl: bool, visc: bool| {
+            let mut cfg = Config::default();
+            cfg.flags = cfg
+                .flags
+                .with(Flags::BOUNDARY_LAYER, bl)
+                .with(Flags::VISCOSITY, visc);
+            let mut p = Params::new(&cfg);
+            p.set_wind_speed(12.0);
+            p
+        };
+        let plain = params(false, true);
+        assert_eq!(plain.nu, 0.2 * plain.c * plain.dx / 8.0);
+        assert_eq!(plain.eddy_viscosity(10.0), 0.0);
+        let bl = params(true, true);
+        assert_eq!(bl.nu, 0.0);
+        let u_star = KARMAN * 12.0 / (10.03f32 / 0.03).ln();
+        let want = KARMAN * u_star * 10.03;
+        assert!((bl.eddy_viscosity(10.0) - want).abs() < 1e-5 * want);
+        let off = params(true, false);
+        assert_eq!((off.nu, off.eddy_viscosity(10.0)), (0.0, 0.0));
     }
 }

@@ -51,7 +51,7 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     //    interpolation points (Marrone 2011).
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 4. Forces: symmetric pressure (eq. 41), near pressure, viscosity
-    //    (eq. 44; with the boundary layer plus its eddy viscosity), the
+    //    (eq. 44; with the boundary layer its eddy viscosity instead), the
     //    rough wall's stress, body forces; blended in as a particle enters
     //    the region.
     let drive = wind_drive(sim);
@@ -483,14 +483,14 @@ pub(super) fn forces<const PRESSURE: bool>(sim: &mut Sim, drive: Vec3) {
 }
 
 /// [`forces`]; with `EDDY` (the boundary layer) the viscosity of a pair is
-/// the mean of the two particles' ν + κ u* (z + z0), and particles near the
-/// ground take the rough wall's stress ([`wall_stress`]).
+/// the mean of the two particles' eddy viscosities κ u* (z + z0), and
+/// particles near the ground take the rough wall's stress ([`wall_stress`]).
 fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec3) {
     let p: Params = sim.params;
     let (k, nk) = (p.kernels, p.near);
     let near_on = p.near_k != 0.0;
     let spiky = p.pressure_kernel == PressureKernel::Spiky;
-    let visc_on = EDDY || p.nu != 0.0;
+    let visc_on = (EDDY && p.eddy_rate != 0.0) || p.nu != 0.0;
     let body = drive + Vec3::new(0.0, 0.0, -p.gravity);
     let c = sim.center_local();
     let region = sim.region;
@@ -520,7 +520,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         let pi = pr[i] / (ri * ri);
         let ni = near[i] / (ri * ri);
         let nu_i = if EDDY {
-            p.nu + p.eddy_viscosity(above[i])
+            p.eddy_viscosity(above[i])
         } else {
             0.0
         };
@@ -541,7 +541,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
                 let w = k.visc_laplacian(r) / rho[j];
                 let dv = vel[j] - vi;
                 if EDDY {
-                    let pair = 0.5 * (nu_i + p.nu + p.eddy_viscosity(above[j]));
+                    let pair = 0.5 * (nu_i + p.eddy_viscosity(above[j]));
                     av += dv * (w * pair);
                 } else {
                     av += dv * w;
