@@ -1,15 +1,17 @@
 //! The atmospheric boundary layer (`Flags::BOUNDARY_LAYER`): the logarithmic
-//! profile kept over flat ground, and the larger speed-up near the ground
-//! over a low hill that boundary-layer theory predicts.
+//! profile kept over flat ground, in 2D and at the 3D presets' spacings, and
+//! the larger speed-up near the ground over a low hill that boundary-layer
+//! theory predicts.
 //!
-//! Both scenes are 2D at 5 m spacing, wind 10 m/s at the 10 m reference
+//! The 2D scenes are at 5 m spacing, wind 10 m/s at the 10 m reference
 //! height, z0 = 0.03 m, a 200 m column, WCSPH at a sound speed of 160 m/s.
-//! The artificial viscosity is off with the boundary layer: at this spacing
-//! it is αcΔ/8 = 20 m²/s (α = 0.2), seven times the eddy viscosity at 10 m
-//! (κu*z = 2.9 m²/s), and flattens the profile (docs/physics.md).
+//! With the boundary layer the viscosity is its eddy viscosity alone: the
+//! artificial one would be αcΔ/8 = 20 m²/s here (α = 0.2), seven times the
+//! eddy viscosity at 10 m (κu*z = 2.9 m²/s), and flatten the profile
+//! (docs/physics.md).
 
 use glam::{DVec3, Vec3};
-use windsph::{Config, Dim, Domain, Flags, HeightField};
+use windsph::{Config, Dim, Domain, Flags, HeightField, Preset};
 
 const WIND: f32 = 10.0;
 const Z0: f64 = 0.03;
@@ -32,9 +34,6 @@ fn config(boundary_layer: bool, half_extent: f64) -> Config {
     cfg.reference_height_m = Z_REF;
     cfg.threads = 1;
     cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, boundary_layer);
-    if boundary_layer {
-        cfg.flags = cfg.flags.with(Flags::VISCOSITY, false);
-    }
     cfg
 }
 
@@ -138,5 +137,79 @@ fn a_low_hill_speeds_up_the_boundary_layer_more_than_free_slip() {
         "boundary layer {:.1}% against free slip {:.1}%",
         100.0 * abl,
         100.0 * free
+    );
+}
+
+/// The 3D presets over flat ground, 12 m/s at 10 m: after ten minutes of
+/// flow the mean over the tenth minute (sampled every 2 s) at 3, 10, 30,
+/// 100, 200 and 280 m (the column is 300 m deep), upstream and at the centre
+/// of the region, within 5% of the log law. 5% is a tenth of the speed-up at
+/// 10 m that a hill with H/L = 0.3 gives (1.6 H/L, Taylor and Lee): the
+/// profile's error stays an order below what it carries over terrain. The
+/// region is small (FAST ±150 m, BALANCED ±120 m, 5–6 spacings each side of
+/// the centre) so that ten minutes stay cheap; the ring still feeds it over
+/// two support radii. Measured: see docs/physics.md, "The boundary layer".
+#[test]
+fn the_presets_keep_the_logarithmic_profile_in_3d_for_ten_minutes() {
+    let run = |preset: Preset, half: f64| {
+        move || {
+            let mut cfg = Config::preset(preset);
+            cfg.half_extent_x_m = half;
+            cfg.half_extent_y_m = half;
+            cfg.threads = 1;
+            cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, true);
+            let mut d = Domain::new(cfg).unwrap();
+            let flat = vec![0.0; 4];
+            let ground = HeightField::new(flat, 2, 2, 20e3, 20e3, -10e3, -10e3).unwrap();
+            d.load_heightmap(ground).unwrap();
+            d.set_center(0.0, 0.0).unwrap();
+            d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+            let heights = [3.0, 10.0, 30.0, 100.0, 200.0, 280.0];
+            let points: Vec<(f64, f64)> = [-0.6 * half, 0.0]
+                .iter()
+                .flat_map(|&x| heights.iter().map(move |&z| (x, z)))
+                .collect();
+            for _ in 0..54 {
+                d.step(10.0).unwrap();
+            }
+            let mut sum = vec![0.0; points.len()];
+            for _ in 0..30 {
+                d.step(2.0).unwrap();
+                for (s, &(x, z)) in sum.iter_mut().zip(&points) {
+                    *s += d.sample(DVec3::new(x, 0.0, z)).unwrap().wind.x as f64 / 30.0;
+                }
+            }
+            (points, sum, d.stats())
+        }
+    };
+    let fast = std::thread::spawn(run(Preset::Fast, 150.0));
+    let balanced = std::thread::spawn(run(Preset::Balanced, 120.0));
+    let mut worst = (0.0f64, "");
+    for (name, r) in [("FAST", fast), ("BALANCED", balanced)] {
+        let (points, mean, st) = r.join().unwrap();
+        println!(
+            "{name}: fastest {:.2} m/s, densities {:.3}–{:.3} kg/m³",
+            st.max_speed_mps, st.density_min, st.density_max
+        );
+        // A sanity bound only: three times the profile's wind at the top.
+        let log = |z: f64| 12.0 * ((z + Z0) / Z0).ln() / ((Z_REF + Z0) / Z0).ln();
+        assert!(st.max_speed_mps.is_finite() && st.max_speed_mps < 3.0 * log(300.0));
+        for (&(x, z), &u) in points.iter().zip(&mean) {
+            let err = u / log(z) - 1.0;
+            println!(
+                "{name} x {x:5} m, z {z:5} m: {u:.3} m/s, log law {:.3} ({:+.1}%)",
+                log(z),
+                100.0 * err
+            );
+            if err.abs() > worst.0 {
+                worst = (err.abs(), name);
+            }
+        }
+    }
+    assert!(
+        worst.0 < 0.05,
+        "worst profile error {:.1}% ({})",
+        100.0 * worst.0,
+        worst.1
     );
 }

@@ -229,9 +229,10 @@ fn pine_samples_have_no_edges_and_the_lift_decays_with_height() {
 /// (0.24 s and 4.7 s): no particle beyond a Mach number of √0.1 = 0.32 of
 /// the sound speed (`Params::c`), the speed at which a weakly
 /// compressible fluid's density is off by the ±10% that the other pine
-/// checks allow (δρ/ρ ~ Ma²). Measured: fastest 34.37 m/s. The ±10% density
-/// bound itself is not met with the boundary layer (0.99–1.38 kg/m³ over
-/// 60 s; docs/physics.md, "Known limits").
+/// checks allow (δρ/ρ ~ Ma²). Measured: fastest 37.82 m/s (34.37 while the
+/// artificial viscosity was added to the eddy viscosity). The ±10% density
+/// bound itself is not met with the boundary layer (0.89–1.43 kg/m³ over
+/// 55 s; docs/physics.md, "Known limits").
 #[test]
 fn pine_with_the_boundary_layer_enters_no_particle_onto_the_lid() {
     let mut cfg = Config::preset(Preset::Fast);
