@@ -250,7 +250,7 @@ impl Default for Config {
 ///
 /// Set `max_wind_mps` to the scene's strongest wind: a preset keeps the
 /// default 30, and against a 10 m/s scene that triples WCSPH's sound speed
-/// and its viscosity (the 2D crest error goes from 20 to 57%).
+/// and its viscosity (the 2D crest error goes from 45 to 72%, docs/accuracy-vs-cost.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Preset {
     Fast,
