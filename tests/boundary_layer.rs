@@ -10,6 +10,8 @@
 //! eddy viscosity at 10 m (κu*z = 2.9 m²/s), and flatten the profile
 //! (docs/physics.md).
 
+mod common;
+
 use glam::{DVec3, Vec3};
 use windsph::{Config, Dim, Domain, Flags, HeightField, Preset};
 
@@ -17,9 +19,9 @@ const WIND: f32 = 10.0;
 const Z0: f64 = 0.03;
 const Z_REF: f64 = 10.0;
 
-/// The profile the ring carries: the global wind at the reference height.
-fn log_law(z: f64) -> f64 {
-    WIND as f64 * ((z + Z0) / Z0).ln() / ((Z_REF + Z0) / Z0).ln()
+/// The profile the ring carries: `wind` at the reference height.
+fn log_law(wind: f64, z: f64) -> f64 {
+    wind * ((z + Z0) / Z0).ln() / ((Z_REF + Z0) / Z0).ln()
 }
 
 fn config(boundary_layer: bool, half_extent: f64) -> Config {
@@ -58,9 +60,23 @@ fn domain(cfg: Config, terrain: HeightField) -> Domain {
     d
 }
 
+/// Every (x, height above ground) of `xs` by `heights`.
+fn points(xs: &[f64], heights: &[f64]) -> Vec<(f64, f64)> {
+    xs.iter()
+        .flat_map(|&x| heights.iter().map(move |&z| (x, z)))
+        .collect()
+}
+
 /// Runs `settle` s, then averages u at each (x, height above ground) of
-/// `points` over `average` s, sampled every 2 s.
-fn mean_wind(d: &mut Domain, settle: f64, average: f64, points: &[(f64, f64)]) -> Vec<f64> {
+/// `points` over `average` s, sampled every 2 s; no particle faster than
+/// `fastest` at the end.
+fn mean_wind(
+    d: &mut Domain,
+    settle: f64,
+    average: f64,
+    points: &[(f64, f64)],
+    fastest: f64,
+) -> Vec<f64> {
     for _ in 0..(settle / 10.0).round() as usize {
         d.step(10.0).unwrap();
     }
@@ -74,8 +90,28 @@ fn mean_wind(d: &mut Domain, settle: f64, average: f64, points: &[(f64, f64)]) -
         }
     }
     let st = d.stats();
-    assert!(st.max_speed_mps.is_finite() && st.max_speed_mps < 3.0 * 16.0);
+    println!(
+        "fastest {:.2} m/s, densities {:.3}–{:.3} kg/m³",
+        st.max_speed_mps, st.density_min, st.density_max
+    );
+    assert!(st.max_speed_mps.is_finite() && st.max_speed_mps < fastest);
     sum.iter().map(|s| s / n as f64).collect()
+}
+
+/// Prints each mean of `mean` at `points` against the log law of `wind`
+/// and returns the largest relative error.
+fn profile_error(label: &str, wind: f64, points: &[(f64, f64)], mean: &[f64]) -> f64 {
+    let mut worst = 0.0f64;
+    for (&(x, z), &u) in points.iter().zip(mean) {
+        let err = u / log_law(wind, z) - 1.0;
+        println!(
+            "{label}x {x:5} m, z {z:5} m: {u:.3} m/s, log law {:.3} ({:+.1}%)",
+            log_law(wind, z),
+            100.0 * err
+        );
+        worst = worst.max(err.abs());
+    }
+    worst
 }
 
 /// Over flat ground the profile is kept: after ten minutes, the mean over
@@ -84,23 +120,9 @@ fn mean_wind(d: &mut Domain, settle: f64, average: f64, points: &[(f64, f64)]) -
 #[test]
 fn flat_ground_keeps_the_logarithmic_profile() {
     let mut d = domain(config(true, 200.0), hill(0.0, 100.0));
-    let heights = [10.0, 30.0, 100.0];
-    let xs = [-100.0, 0.0, 100.0];
-    let points: Vec<(f64, f64)> = xs
-        .iter()
-        .flat_map(|&x| heights.iter().map(move |&z| (x, z)))
-        .collect();
-    let mean = mean_wind(&mut d, 540.0, 60.0, &points);
-    let mut worst = 0.0f64;
-    for (&(x, z), &u) in points.iter().zip(&mean) {
-        let err = u / log_law(z) - 1.0;
-        println!(
-            "x {x:5} m, z {z:5} m: {u:.3} m/s, log law {:.3} ({:+.1}%)",
-            log_law(z),
-            100.0 * err
-        );
-        worst = worst.max(err.abs());
-    }
+    let points = points(&[-100.0, 0.0, 100.0], &[10.0, 30.0, 100.0]);
+    let mean = mean_wind(&mut d, 540.0, 60.0, &points, 3.0 * 16.0);
+    let worst = profile_error("", WIND as f64, &points, &mean);
     assert!(worst < 0.05, "worst profile error {:.1}%", 100.0 * worst);
 }
 
@@ -119,7 +141,7 @@ fn a_low_hill_speeds_up_the_boundary_layer_more_than_free_slip() {
     let run = |abl: bool| {
         move || {
             let mut d = domain(config(abl, 400.0), hill(30.0, 100.0));
-            let m = mean_wind(&mut d, 60.0, 120.0, &points);
+            let m = mean_wind(&mut d, 60.0, 120.0, &points, 3.0 * 16.0);
             m[1] / m[0] - 1.0
         }
     };
@@ -151,6 +173,7 @@ fn a_low_hill_speeds_up_the_boundary_layer_more_than_free_slip() {
 /// two support radii. Measured: see docs/physics.md, "The boundary layer".
 #[test]
 fn the_presets_keep_the_logarithmic_profile_in_3d_for_ten_minutes() {
+    const WIND_3D: f64 = 12.0;
     let run = |preset: Preset, half: f64| {
         move || {
             let mut cfg = Config::preset(preset);
@@ -159,51 +182,25 @@ fn the_presets_keep_the_logarithmic_profile_in_3d_for_ten_minutes() {
             cfg.threads = 1;
             cfg.flags = cfg.flags.with(Flags::BOUNDARY_LAYER, true);
             let mut d = Domain::new(cfg).unwrap();
-            let flat = vec![0.0; 4];
-            let ground = HeightField::new(flat, 2, 2, 20e3, 20e3, -10e3, -10e3).unwrap();
-            d.load_heightmap(ground).unwrap();
+            d.load_heightmap(common::flat()).unwrap();
             d.set_center(0.0, 0.0).unwrap();
-            d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
-            let heights = [3.0, 10.0, 30.0, 100.0, 200.0, 280.0];
-            let points: Vec<(f64, f64)> = [-0.6 * half, 0.0]
-                .iter()
-                .flat_map(|&x| heights.iter().map(move |&z| (x, z)))
-                .collect();
-            for _ in 0..54 {
-                d.step(10.0).unwrap();
-            }
-            let mut sum = vec![0.0; points.len()];
-            for _ in 0..30 {
-                d.step(2.0).unwrap();
-                for (s, &(x, z)) in sum.iter_mut().zip(&points) {
-                    *s += d.sample(DVec3::new(x, 0.0, z)).unwrap().wind.x as f64 / 30.0;
-                }
-            }
-            (points, sum, d.stats())
+            d.set_global_wind(Vec3::new(WIND_3D as f32, 0.0, 0.0))
+                .unwrap();
+            let points = points(&[-0.6 * half, 0.0], &[3.0, 10.0, 30.0, 100.0, 200.0, 280.0]);
+            // A sanity bound only: three times the profile's wind at the top.
+            let fastest = 3.0 * log_law(WIND_3D, 300.0);
+            let mean = mean_wind(&mut d, 540.0, 60.0, &points, fastest);
+            (points, mean)
         }
     };
     let fast = std::thread::spawn(run(Preset::Fast, 150.0));
     let balanced = std::thread::spawn(run(Preset::Balanced, 120.0));
     let mut worst = (0.0f64, "");
     for (name, r) in [("FAST", fast), ("BALANCED", balanced)] {
-        let (points, mean, st) = r.join().unwrap();
-        println!(
-            "{name}: fastest {:.2} m/s, densities {:.3}–{:.3} kg/m³",
-            st.max_speed_mps, st.density_min, st.density_max
-        );
-        // A sanity bound only: three times the profile's wind at the top.
-        let log = |z: f64| 12.0 * ((z + Z0) / Z0).ln() / ((Z_REF + Z0) / Z0).ln();
-        assert!(st.max_speed_mps.is_finite() && st.max_speed_mps < 3.0 * log(300.0));
-        for (&(x, z), &u) in points.iter().zip(&mean) {
-            let err = u / log(z) - 1.0;
-            println!(
-                "{name} x {x:5} m, z {z:5} m: {u:.3} m/s, log law {:.3} ({:+.1}%)",
-                log(z),
-                100.0 * err
-            );
-            if err.abs() > worst.0 {
-                worst = (err.abs(), name);
-            }
+        let (points, mean) = r.join().unwrap();
+        let err = profile_error(&format!("{name} "), WIND_3D, &points, &mean);
+        if err > worst.0 {
+            worst = (err, name);
         }
     }
     assert!(
