@@ -132,9 +132,11 @@ fn flat_ground_keeps_the_logarithmic_profile() {
 /// a free-slip wall and uniform wind: the slow air near the ground gains
 /// the same pressure drop's speed, a larger part of its own (Jackson and
 /// Hunt 1975). The free-slip run keeps the default viscosity, without
-/// which the uniform flow over the hill is unstable. Measured: 32.4%
-/// against 18.8%; the test asks for a quarter more than free slip, so that
-/// a tie blurred by the flow's unsteadiness does not pass.
+/// which the uniform flow over the hill is unstable. Measured: 50.4%
+/// against 25.6% (32.4 and 18.8% when first measured, before the open
+/// boundary and the column's top); the test asks for a quarter more than
+/// free slip, so that a tie blurred by the flow's unsteadiness does not
+/// pass.
 #[test]
 fn a_low_hill_speeds_up_the_boundary_layer_more_than_free_slip() {
     let points = [(-250.0, 10.0), (0.0, 10.0)];
