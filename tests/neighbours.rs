@@ -1,9 +1,9 @@
 //! The cell-list neighbour search against brute force, exactly; and the
-//! neighbour masks a solver keeps visit the same neighbours in the same
-//! order as the scan, also past a mask's capacity.
+//! neighbour lists the solvers read visit the same neighbours in the same
+//! order as the scan, also in dense clouds of hundreds of candidates.
 
 use glam::Vec3;
-use windsph::sph::{CellGrid, NeighbourMask};
+use windsph::sph::{CellGrid, NeighbourList, Set};
 
 struct Lcg(u64);
 impl Lcg {
@@ -33,21 +33,20 @@ fn check(pos: Vec<Vec3>, radius: f32, two_d: bool) {
         assert!(!seen[k as usize], "index {k} twice in the permutation");
         seen[k as usize] = true;
     }
+    let r2 = radius * radius;
+    let mut list = NeighbourList::default();
+    list.build(&grid, &sorted, &vec![Set::Sph; sorted.len()], r2);
     for i in 0..sorted.len() {
-        let mut got = Vec::new();
-        grid.for_each_neighbour(&sorted, sorted[i], radius * radius, |j, _, _| got.push(j));
-        let (mut masked, mut replayed) = (Vec::new(), Vec::new());
-        let mut mask = NeighbourMask::default();
-        let r2 = radius * radius;
-        grid.for_each_neighbour_masked(&sorted, sorted[i], r2, &mut mask, |j, rij, d2| {
-            masked.push((j, rij, d2.to_bits()))
+        let mut scanned = Vec::new();
+        grid.for_each_neighbour(&sorted, sorted[i], r2, |j, rij, d2| {
+            scanned.push((j, rij, d2.to_bits()))
         });
-        grid.for_each_in_mask(&sorted, sorted[i], r2, &mask, |j, rij, d2| {
-            replayed.push((j, rij, d2.to_bits()))
+        let mut listed = Vec::new();
+        list.for_each(&sorted, i, r2, |j, rij, d2| {
+            listed.push((j, rij, d2.to_bits()))
         });
-        assert_eq!(masked.len(), got.len());
-        assert!(masked.iter().zip(&got).all(|(m, &j)| m.0 == j));
-        assert_eq!(replayed, masked, "masked neighbours of particle {i}");
+        assert_eq!(listed, scanned, "listed neighbours of particle {i}");
+        let mut got: Vec<usize> = scanned.iter().map(|s| s.0).collect();
         got.sort_unstable();
         assert_eq!(
             got,
@@ -64,7 +63,7 @@ fn random_clouds_match_brute_force() {
     for &(n, extent, radius) in &[
         (2000usize, 100.0f32, 7.0f32),
         (500, 10.0, 3.3),
-        // Dense: hundreds of candidates per query, past a mask's capacity.
+        // Dense: hundreds of candidates per query.
         (3000, 10.0, 3.3),
         (3000, 1000.0, 40.0),
     ] {

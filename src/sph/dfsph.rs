@@ -215,15 +215,15 @@ fn residual(sim: &mut Sim, what: Solve) {
     let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
     let (pos, vel, set, rho, ghost) = (&f.pos, &f.vel, &f.set, &f.density, &f.accel);
-    let (grid, nbrs) = (&f.grid, &f.neighbours);
+    let list = &f.list;
     f.residual.par_iter_mut().enumerate().for_each(|(i, r)| {
         if set[i] != Set::Sph {
             *r = 0.0;
             return;
         }
-        let (xi, vi) = (pos[i], vel[i]);
+        let vi = vel[i];
         let mut rate = 0.0f32;
-        grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
+        list.for_each(pos, i, k.h2, |j, rij, r2| {
             rate += (vi - vel[j]).dot(k.poly6_grad(rij, r2));
         });
         rate = rate * vol + vi.dot(ghost[i]);
@@ -247,14 +247,14 @@ fn correct(sim: &mut Sim) {
     let f = &mut sim.fluid;
     let (pos, set, s, ghost) = (&f.pos, &f.set, &f.pressure, &f.accel);
     let above = &f.above;
-    let (grid, nbrs) = (&f.grid, &f.neighbours);
+    let list = &f.list;
     f.vel.par_iter_mut().enumerate().for_each(|(i, v)| {
         if set[i] != Set::Sph {
             return;
         }
         let (xi, si) = (pos[i], s[i]);
         let mut gs = Vec3::ZERO;
-        grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], |j, rij, r2| {
+        list.for_each(pos, i, k.h2, |j, rij, r2| {
             gs += k.poly6_grad(rij, r2) * (si + s[j]);
         });
         gs = gs * vol + ghost[i] * si;

@@ -4,12 +4,14 @@
 pub(crate) mod dfsph;
 pub mod grid;
 pub mod kernel;
+pub mod list;
 pub(crate) mod solver;
 
 use crate::config::{Config, Dim, Flags, PressureKernel, Solver};
 use glam::Vec3;
-pub use grid::{CellGrid, NeighbourMask};
+pub use grid::CellGrid;
 pub use kernel::Kernels;
+pub use list::NeighbourList;
 
 /// Which set a fluid particle belongs to.
 #[repr(u8)]
@@ -317,7 +319,7 @@ pub fn lattice_sum(k: &Kernels, dx: f32) -> f32 {
 
 /// The fluid particles (SPH, ring and lid) as one struct of arrays, sorted by
 /// neighbour cell after every substep.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct Fluid {
     /// Position relative to the domain's anchor, m (z is absolute altitude).
     pub pos: Vec<Vec3>,
@@ -364,10 +366,9 @@ pub struct Fluid {
     /// pressure over density squared), kept in order across the sort: the
     /// next pressure solve starts from it.
     pub pressure_rate: Vec<f32>,
-    /// DFSPH only: each SPH particle's fluid neighbours, written by the
-    /// density pass and read by the force pass and every pass of the solves.
-    pub neighbours: Vec<NeighbourMask>,
     pub grid: CellGrid,
+    /// Every SPH particle's fluid neighbours, built with the grid.
+    pub list: NeighbourList,
     /// Scratch of deterministic reductions.
     pub partial_sums: Vec<(glam::DVec3, usize)>,
     perm: Vec<u32>,
@@ -407,8 +408,8 @@ impl Fluid {
             + self.factor.capacity() * 4
             + self.residual.capacity() * 4
             + self.pressure_rate.capacity() * 4
-            + self.neighbours.capacity() * std::mem::size_of::<NeighbourMask>()
             + self.grid.heap_bytes()
+            + self.list.heap_bytes()
             + self.partial_sums.capacity() * 32
             + self.perm.capacity() * 4
             + self.scratch_v.capacity() * 12
@@ -437,11 +438,11 @@ impl Fluid {
         self.factor.resize(m, 0.0);
         self.residual.resize(m, 0.0);
         self.pressure_rate.resize(m, 0.0);
-        self.neighbours.resize(m, NeighbourMask::default());
     }
 
-    /// Rebuilds the neighbour grid and sorts the particles by cell, the
-    /// parked ones last, where no neighbour query finds them.
+    /// Rebuilds the neighbour grid, sorts the particles by cell, the parked
+    /// ones last, where no neighbour query finds them, and builds the
+    /// neighbour lists.
     pub fn sort(&mut self, radius: f32, dim: Dim) {
         let set = &self.set;
         self.grid
@@ -459,6 +460,8 @@ impl Fluid {
         if !self.pressure_rate.is_empty() {
             grid::permute(&mut self.pressure_rate, perm, &mut self.scratch_f);
         }
+        self.list
+            .build(&self.grid, &self.pos, &self.set, radius * radius);
     }
 }
 

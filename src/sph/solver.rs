@@ -8,7 +8,7 @@
 use crate::boundary::{characteristic_pressure, ghost};
 use crate::config::PressureKernel;
 use crate::domain::{Motion, Sim};
-use crate::sph::{Kernels, NeighbourMask, Params, Set};
+use crate::sph::{Kernels, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::Ordering;
@@ -93,19 +93,17 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
     let ghost_reach = k.h + p.dx;
     let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
-    let (pos, set, grid) = (&f.pos, &f.set, &f.grid);
+    let (pos, set, list) = (&f.pos, &f.set, &f.list);
     let g = &sim.ghosts;
     g.used
         .par_iter()
         .for_each(|u| u.store(false, Ordering::Relaxed));
-    // (density, near pressure, close to the ground, factor, neighbours) of
-    // SPH particle i.
-    let one = |i: usize| -> (f32, f32, u8, f32, NeighbourMask) {
+    // (density, near pressure, close to the ground, factor) of SPH particle i.
+    let one = |i: usize| -> (f32, f32, u8, f32) {
         let xi = pos[i];
         let (mut d, mut dn) = (0.0f32, 0.0f32);
         let (mut gsum, mut gsq) = (Vec3::ZERO, 0.0f32);
-        let mut mask = NeighbourMask::default();
-        let each = |j: usize, rij: Vec3, r2: f32| {
+        list.for_each(pos, i, k.h2, |j, rij, r2| {
             d += k.poly6(r2);
             if near_on && j != i && r2 < nk.h2 {
                 dn += nk.spiky(r2.sqrt());
@@ -117,12 +115,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
                     gsq += gj.length_squared();
                 }
             }
-        };
-        if FACTOR {
-            grid.for_each_neighbour_masked(pos, xi, k.h2, &mut mask, each);
-        } else {
-            grid.for_each_neighbour(pos, xi, k.h2, each);
-        }
+        });
         d *= p.mass;
         dn *= p.mass;
         let (wx, wy) = (anchor.x + xi.x as f64, anchor.y + xi.y as f64);
@@ -147,7 +140,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
         d *= g.calibration.at(xi.x, xi.y, xi.z - ground as f32);
         let denom = gsum.length_squared() + gsq;
         let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
-        (d, dn * p.near_k, u8::from(close), factor, mask)
+        (d, dn * p.near_k, u8::from(close), factor)
     };
     if FACTOR {
         (
@@ -155,15 +148,14 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
             &mut f.near,
             &mut f.near_ground,
             &mut f.factor,
-            &mut f.neighbours,
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, (rho, near, close, factor, mask))| {
-                (*rho, *near, *close, *factor, *mask) = if set[i] == Set::Sph {
+            .for_each(|(i, (rho, near, close, factor))| {
+                (*rho, *near, *close, *factor) = if set[i] == Set::Sph {
                     one(i)
                 } else {
-                    (*rho, 0.0, 0, 0.0, NeighbourMask::default())
+                    (*rho, 0.0, 0, 0.0)
                 };
             });
     } else {
@@ -172,7 +164,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
             .enumerate()
             .for_each(|(i, (rho, near, close))| {
                 if set[i] == Set::Sph {
-                    (*rho, *near, *close, _, _) = one(i);
+                    (*rho, *near, *close, _) = one(i);
                 } else {
                     *near = 0.0;
                 }
@@ -324,12 +316,13 @@ pub(super) fn open_boundary(sim: &mut Sim) {
     let (dx, wind) = (sim.region.dx, sim.wind);
     let f = &mut sim.fluid;
     let (pos, vel, set, grid, pr, agl) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure, &f.agl);
+    let list = &f.list;
     f.boundary_pressure
         .par_iter_mut()
         .enumerate()
         .for_each(|(i, out)| {
             *out = pr[i];
-            if set[i] == Set::Sph || set[i] == Set::Parked {
+            if set[i] == Set::Sph || !list.reached(i) {
                 return;
             }
             let xi = pos[i];
@@ -402,13 +395,17 @@ pub(super) fn slip_lid(sim: &mut Sim) {
     // The substep about to be taken is about the last one's length.
     let relax = (sim.next_dt / LID_SLIP_S).min(1.0) as f32;
     let f = &mut sim.fluid;
-    let (pos, vel, set, grid) = (&f.pos, &f.vel, &f.set, &f.grid);
+    let (pos, vel, set, grid, list) = (&f.pos, &f.vel, &f.set, &f.grid, &f.list);
     f.accel.par_iter_mut().enumerate().for_each(|(i, out)| {
         if set[i] != Set::Lid {
             return;
         }
         let xi = pos[i];
         let (mut w, mut v_in) = (0.0f32, Vec3::ZERO);
+        if !list.reached(i) {
+            *out = vel[i];
+            return;
+        }
         grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
             if set[j] == Set::Sph {
                 let wj = k.poly6(r2);
@@ -498,16 +495,16 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
     let phase = region.phase(travel);
     let (terrain, anchor, two_d) = (&sim.ground, sim.anchor, sim.two_d());
     let f = &mut sim.fluid;
-    let (pos, vel, set, rho, pr, near, grid) = (
+    let (pos, vel, set, rho, pr, near, list) = (
         &f.pos,
         &f.vel,
         &f.set,
         &f.density,
         &f.pressure,
         &f.near,
-        &f.grid,
+        &f.list,
     );
-    let (nbrs, above, hydro) = (&f.neighbours, &f.above, &f.hydro);
+    let (above, hydro) = (&f.above, &f.hydro);
     let compressed = p.compressed_column();
     let close = &f.near_ground;
     let g = &sim.ghosts;
@@ -525,7 +522,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
             0.0
         };
         let (mut ap, mut av) = (Vec3::ZERO, Vec3::ZERO);
-        let each = |j: usize, rij: Vec3, r2: f32| {
+        list.for_each(pos, i, k.h2, |j, rij, r2| {
             if j == i {
                 return;
             }
@@ -547,16 +544,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
                     av += dv * w;
                 }
             }
-        };
-        // DFSPH's density pass leaves the neighbours marked; WCSPH scans
-        // (marking them cost what reading them saved: 59–67 against
-        // 62–63 ms for a `pine` substep on two threads). One call site of
-        // `each` per solver, so that it is inlined.
-        if PRESSURE {
-            grid.for_each_neighbour(pos, xi, k.h2, each);
-        } else {
-            grid.for_each_in_mask(pos, xi, k.h2, &nbrs[i], each);
-        }
+        });
         ap *= p.mass;
         av *= p.mass;
         if close[i] == 1 {

@@ -1,0 +1,222 @@
+//! Neighbour lists: each SPH particle's fluid neighbours within the support
+//! radius, found once per substep by the cell grid's scan and read by every
+//! pass of the substep that gathers over them (density, forces; DFSPH's
+//! solves and corrections). Frozen particles get no list, only a mark of
+//! whether any SPH particle lists them (the passes of the open boundary and
+//! the lid's slip scan those alone): most of the ring and the lid lie out of
+//! the SPH set's reach, and listing them cost more than the lists saved.
+//!
+//! A list holds the neighbours in the order the grid's scan finds them, so a
+//! pass that reads it sums in the same order as one that scans: the same
+//! result to the bit, at the cost of one scan per substep instead of one per
+//! pass. The lists are stored per fixed chunk of particles (each chunk's
+//! offsets and indices together), so that they build in parallel, in an
+//! order that does not depend on the number of threads, and, once grown,
+//! without allocation.
+
+use super::{CellGrid, Set};
+use glam::Vec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Particles per chunk of lists.
+const CHUNK: usize = 1024;
+/// Entries a chunk holds room for on its first build, per particle: above
+/// the 33 neighbours of a lattice at h = 2Δ in 3D.
+const FIRST_ROOM: usize = 40;
+
+#[derive(Debug, Default)]
+pub struct NeighbourList {
+    chunks: Vec<Chunk>,
+    len: usize,
+    /// Whether some SPH particle lists the particle.
+    reached: Vec<AtomicBool>,
+}
+
+#[derive(Clone, Debug, Default)]
+struct Chunk {
+    /// `start[k]..start[k + 1]` are the entries of the chunk's k-th particle.
+    start: Vec<u32>,
+    index: Vec<u32>,
+}
+
+impl NeighbourList {
+    /// Lists, for every SPH particle of `pos`, the particles of `grid` (built
+    /// over `pos`) closer than √`radius2`, the particle itself included;
+    /// other particles get empty lists, and are marked reached where an SPH
+    /// particle lists them.
+    pub fn build(&mut self, grid: &CellGrid, pos: &[Vec3], set: &[Set], radius2: f32) {
+        let n = pos.len();
+        self.len = n;
+        self.chunks.resize_with(n.div_ceil(CHUNK), Chunk::default);
+        self.reached.resize_with(n, || AtomicBool::new(false));
+        self.reached
+            .par_iter()
+            .for_each(|r| r.store(false, Ordering::Relaxed));
+        self.chunks
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+                chunk.start.clear();
+                chunk.index.clear();
+                if chunk.index.capacity() == 0 {
+                    chunk.start.reserve_exact(CHUNK + 1);
+                    chunk.index.reserve_exact(range.len() * FIRST_ROOM);
+                }
+                for i in range {
+                    chunk.start.push(chunk.index.len() as u32);
+                    if set[i] == Set::Sph {
+                        let index = &mut chunk.index;
+                        grid.for_each_neighbour(pos, pos[i], radius2, |j, _, _| {
+                            index.push(j as u32)
+                        });
+                    }
+                }
+                chunk.start.push(chunk.index.len() as u32);
+                // Grown while a quarter of the room is left, to half as much
+                // again: a flow whose clustering slowly rises (a developing
+                // flow does) grows its lists in its first substeps, not after.
+                let (len, room) = (chunk.index.len(), chunk.index.capacity());
+                if 4 * len > 3 * room {
+                    chunk.index.reserve_exact(len / 2);
+                }
+            });
+        let reached = &self.reached;
+        self.chunks.par_iter().for_each(|chunk| {
+            for &j in &chunk.index {
+                let j = j as usize;
+                if set[j] != Set::Sph && !reached[j].load(Ordering::Relaxed) {
+                    reached[j].store(true, Ordering::Relaxed);
+                }
+            }
+        });
+    }
+
+    /// Whether some SPH particle lists particle `i`: for a frozen particle,
+    /// whether it has SPH neighbours (the relation is symmetric).
+    #[inline(always)]
+    pub fn reached(&self, i: usize) -> bool {
+        self.reached[i].load(Ordering::Relaxed)
+    }
+
+    /// The neighbours of particle `i`, in the order of the grid's scan.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        debug_assert!(i < self.len);
+        let chunk = &self.chunks[i / CHUNK];
+        let k = i % CHUNK;
+        &chunk.index[chunk.start[k] as usize..chunk.start[k + 1] as usize]
+    }
+
+    /// Calls `f(j, xi − xj, r²)` for every listed neighbour j of `i` closer
+    /// than √`radius2` (all of them while the positions are those the list
+    /// was built with): what [`CellGrid::for_each_neighbour`] at `pos[i]`
+    /// calls, in its order.
+    #[inline(always)]
+    pub fn for_each(
+        &self,
+        pos: &[Vec3],
+        i: usize,
+        radius2: f32,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
+        let xi = pos[i];
+        for &j in self.of(i) {
+            let j = j as usize;
+            let rij = xi - pos[j];
+            let r2 = rij.length_squared();
+            if r2 < radius2 {
+                f(j, rij, r2);
+            }
+        }
+    }
+
+    /// Entries held, all particles together.
+    pub fn entries(&self) -> usize {
+        self.chunks.iter().map(|c| c.index.len()).sum()
+    }
+
+    /// Heap memory held, bytes.
+    pub fn heap_bytes(&self) -> usize {
+        self.chunks.capacity() * std::mem::size_of::<Chunk>()
+            + self
+                .chunks
+                .iter()
+                .map(|c| 4 * (c.start.capacity() + c.index.capacity()))
+                .sum::<usize>()
+            + self.reached.capacity()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every SPH particle's list holds what the grid's scan finds at it, in
+    /// the scan's order, across chunk boundaries and with parked particles
+    /// left out; a frozen particle is reached exactly where the scan at it
+    /// finds an SPH particle.
+    #[test]
+    fn a_list_holds_the_scans_neighbours_in_its_order() {
+        let mut pos = Vec::new();
+        let mut s = 1u32;
+        let mut rand = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        for _ in 0..3000 {
+            pos.push(Vec3::new(rand(), rand(), rand()) * 12.0);
+        }
+        let mut set = vec![Set::Sph; pos.len()];
+        for i in (0..pos.len()).step_by(7) {
+            set[i] = Set::Parked;
+        }
+        // A ring beyond x = 7: within the radius of the SPH set at its
+        // inner edge, out of reach farther out.
+        for (s, p) in set.iter_mut().zip(&pos) {
+            if p.x > 7.0 && *s == Set::Sph {
+                *s = Set::Ring;
+            }
+        }
+        let (radius, mut perm) = (1.5f32, Vec::new());
+        let mut grid = CellGrid::default();
+        grid.build_without(&pos, radius, false, &mut perm, |i| set[i] == Set::Parked);
+        let pos: Vec<Vec3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        let set: Vec<Set> = perm.iter().map(|&k| set[k as usize]).collect();
+        let mut list = NeighbourList::default();
+        list.build(&grid, &pos, &set, radius * radius);
+        let mut total = 0;
+        let (mut reached, mut unreached) = (0, 0);
+        for i in 0..pos.len() {
+            let mut scanned = Vec::new();
+            grid.for_each_neighbour(&pos, pos[i], radius * radius, |j, rij, r2| {
+                scanned.push((j, rij, r2))
+            });
+            let mut got = Vec::new();
+            list.for_each(&pos, i, radius * radius, |j, rij, r2| {
+                got.push((j, rij, r2))
+            });
+            if set[i] == Set::Sph {
+                assert_eq!(got, scanned, "particle {i}");
+                assert!(got.iter().all(|&(j, _, _)| set[j] != Set::Parked));
+            } else {
+                assert!(got.is_empty());
+                let near_sph = scanned.iter().any(|&(j, _, _)| set[j] == Set::Sph);
+                assert_eq!(list.reached(i), near_sph && set[i] != Set::Parked, "{i}");
+                if set[i] == Set::Ring {
+                    *if near_sph {
+                        &mut reached
+                    } else {
+                        &mut unreached
+                    } += 1;
+                }
+            }
+            total += got.len();
+        }
+        assert!(reached > 100 && unreached > 10, "{reached} {unreached}");
+        assert_eq!(list.entries(), total);
+        let sph = set.iter().filter(|&&s| s == Set::Sph).count();
+        assert!(total > 10 * sph, "{total} entries, {sph} SPH particles");
+    }
+}
