@@ -1,6 +1,7 @@
 //! No heap allocation in the substep after warm-up, for each solver: a
 //! counting global allocator sees none over 30 substeps of wind over hills (with set changes,
-//! wrapping and the ghosts' interpolation), once the arrays have grown.
+//! wrapping, the ghosts' interpolation and the neighbour lists, which every substep
+//! rebuilds), once the arrays and the lists have grown.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};

@@ -194,15 +194,14 @@ fn ghost_gradient(sim: &mut Sim) {
     let k = sim.params.kernels;
     let rho0 = sim.params.rho0;
     let f = &mut sim.fluid;
-    let (pos, set, close) = (&f.pos, &f.set, &f.near_ground);
+    let (pos, set, close, list) = (&f.pos, &f.set, &f.near_ground, &f.ghost_list);
     let g = &sim.ghosts;
     f.accel.par_iter_mut().enumerate().for_each(|(i, gg)| {
         *gg = Vec3::ZERO;
         if set[i] == Set::Sph && close[i] == 1 {
-            g.grid
-                .for_each_neighbour(&g.pos, pos[i], k.h2, |j, rij, r2| {
-                    *gg += k.poly6_grad(rij, r2) * (g.mass[j] / rho0);
-                });
+            list.for_each_of(i, pos[i], &g.pos, k.h2, |j, rij, r2| {
+                *gg += k.poly6_grad(rij, r2) * (g.mass[j] / rho0);
+            });
         }
     });
 }

@@ -20,10 +20,34 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Particles per chunk of lists.
-const CHUNK: usize = 1024;
-/// Entries a chunk holds room for on its first build, per particle: above
-/// the 33 neighbours of a lattice at h = 2Δ in 3D.
-const FIRST_ROOM: usize = 40;
+pub(crate) const CHUNK: usize = 1024;
+/// How a chunk's room for entries grows.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Room {
+    /// Entries per particle a chunk makes room for with its first entry.
+    pub first: usize,
+    /// Room is added once the entries fill more than this part of it…
+    pub grow_at: f32,
+    /// …up to this many times the entries. `grow_at · grow_to` is well
+    /// above 1, so that entries that creep up grow the room in a few large
+    /// steps, not in a small one at every substep.
+    pub grow_to: f32,
+    /// Whether a chunk makes its first room with its first entry (else with
+    /// its first particle).
+    pub lazy: bool,
+}
+
+/// Fluid lists: above the 33 neighbours of a lattice at h = 2Δ in 3D; every
+/// chunk holds about as many, and a flow whose clustering slowly rises (a
+/// developing flow does) grows them in its first substeps, not after. Which
+/// chunks hold SPH particles shifts as particles move between chunks: every
+/// chunk has room from the start.
+const FLUID_ROOM: Room = Room {
+    first: 40,
+    grow_at: 0.85,
+    grow_to: 1.5,
+    lazy: false,
+};
 
 #[derive(Debug, Default)]
 pub struct NeighbourList {
@@ -31,6 +55,47 @@ pub struct NeighbourList {
     len: usize,
     /// Whether some SPH particle lists the particle.
     reached: Vec<AtomicBool>,
+}
+
+/// Writes one chunk's lists: [`ListWriter::next_particle`] before each
+/// particle's entries, [`ListWriter::close`] after the last.
+pub(crate) struct ListWriter<'a> {
+    chunk: &'a mut Chunk,
+    room: Room,
+}
+
+impl ListWriter<'_> {
+    /// Starts the next particle's list.
+    #[inline(always)]
+    pub fn next_particle(&mut self) {
+        if self.chunk.start.capacity() == 0 {
+            self.chunk.start.reserve_exact(CHUNK + 1);
+            if !self.room.lazy {
+                self.chunk.index.reserve_exact(CHUNK * self.room.first);
+            }
+        }
+        self.chunk.start.push(self.chunk.index.len() as u32);
+    }
+
+    #[inline(always)]
+    pub fn push(&mut self, j: usize) {
+        if self.room.lazy && self.chunk.index.capacity() == 0 {
+            self.chunk.index.reserve_exact(CHUNK * self.room.first);
+        }
+        self.chunk.index.push(j as u32);
+    }
+
+    /// Ends the chunk, growing its room by [`Room`]'s rule.
+    pub fn close(self) {
+        debug_assert!(self.room.grow_at * self.room.grow_to >= 1.25);
+        let chunk = self.chunk;
+        chunk.start.push(chunk.index.len() as u32);
+        let (len, room) = (chunk.index.len(), chunk.index.capacity());
+        if len as f32 > self.room.grow_at * room as f32 {
+            let want = (self.room.grow_to * len as f32) as usize;
+            chunk.index.reserve_exact(want.saturating_sub(len));
+        }
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -53,34 +118,16 @@ impl NeighbourList {
         self.reached
             .par_iter()
             .for_each(|r| r.store(false, Ordering::Relaxed));
-        self.chunks
-            .par_iter_mut()
+        self.writers(n, FLUID_ROOM)
             .enumerate()
-            .for_each(|(c, chunk)| {
-                let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                chunk.start.clear();
-                chunk.index.clear();
-                if chunk.index.capacity() == 0 {
-                    chunk.start.reserve_exact(CHUNK + 1);
-                    chunk.index.reserve_exact(range.len() * FIRST_ROOM);
-                }
-                for i in range {
-                    chunk.start.push(chunk.index.len() as u32);
+            .for_each(|(c, mut writer)| {
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    writer.next_particle();
                     if set[i] == Set::Sph {
-                        let index = &mut chunk.index;
-                        grid.for_each_neighbour(pos, pos[i], radius2, |j, _, _| {
-                            index.push(j as u32)
-                        });
+                        grid.for_each_neighbour(pos, pos[i], radius2, |j, _, _| writer.push(j));
                     }
                 }
-                chunk.start.push(chunk.index.len() as u32);
-                // Grown while a quarter of the room is left, to half as much
-                // again: a flow whose clustering slowly rises (a developing
-                // flow does) grows its lists in its first substeps, not after.
-                let (len, room) = (chunk.index.len(), chunk.index.capacity());
-                if 4 * len > 3 * room {
-                    chunk.index.reserve_exact(len / 2);
-                }
+                writer.close();
             });
         let reached = &self.reached;
         self.chunks.par_iter().for_each(|chunk| {
@@ -114,22 +161,46 @@ impl NeighbourList {
     /// was built with): what [`CellGrid::for_each_neighbour`] at `pos[i]`
     /// calls, in its order.
     #[inline(always)]
-    pub fn for_each(
+    pub fn for_each(&self, pos: &[Vec3], i: usize, radius2: f32, f: impl FnMut(usize, Vec3, f32)) {
+        self.for_each_of(i, pos[i], pos, radius2, f);
+    }
+
+    /// [`NeighbourList::for_each`] for a list of particles of another set
+    /// (`others`: the ghosts), from `xi`, particle i's position.
+    #[inline(always)]
+    pub fn for_each_of(
         &self,
-        pos: &[Vec3],
         i: usize,
+        xi: Vec3,
+        others: &[Vec3],
         radius2: f32,
         mut f: impl FnMut(usize, Vec3, f32),
     ) {
-        let xi = pos[i];
         for &j in self.of(i) {
             let j = j as usize;
-            let rij = xi - pos[j];
+            let rij = xi - others[j];
             let r2 = rij.length_squared();
             if r2 < radius2 {
                 f(j, rij, r2);
             }
         }
+    }
+
+    /// Writers of the lists of `n` particles, one per chunk of [`CHUNK`]
+    /// particles in order, for a pass that finds the entries itself (the
+    /// density pass, the ghosts), whose room grows by `room`.
+    pub(crate) fn writers(
+        &mut self,
+        n: usize,
+        room: Room,
+    ) -> impl IndexedParallelIterator<Item = ListWriter<'_>> {
+        self.len = n;
+        self.chunks.resize_with(n.div_ceil(CHUNK), Chunk::default);
+        self.chunks.par_iter_mut().map(move |chunk| {
+            chunk.start.clear();
+            chunk.index.clear();
+            ListWriter { chunk, room }
+        })
     }
 
     /// Entries held, all particles together.

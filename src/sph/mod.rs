@@ -369,6 +369,9 @@ pub struct Fluid {
     pub grid: CellGrid,
     /// Every SPH particle's fluid neighbours, built with the grid.
     pub list: NeighbourList,
+    /// Every SPH particle's ghost neighbours (none for those out of the
+    /// ghosts' reach), written by the density pass.
+    pub ghost_list: NeighbourList,
     /// Scratch of deterministic reductions.
     pub partial_sums: Vec<(glam::DVec3, usize)>,
     perm: Vec<u32>,
@@ -410,6 +413,7 @@ impl Fluid {
             + self.pressure_rate.capacity() * 4
             + self.grid.heap_bytes()
             + self.list.heap_bytes()
+            + self.ghost_list.heap_bytes()
             + self.partial_sums.capacity() * 32
             + self.perm.capacity() * 4
             + self.scratch_v.capacity() * 12

@@ -8,6 +8,7 @@
 use crate::boundary::{characteristic_pressure, ghost};
 use crate::config::PressureKernel;
 use crate::domain::{Motion, Sim};
+use crate::sph::list::{ListWriter, Room, CHUNK as LIST_CHUNK};
 use crate::sph::{Kernels, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
@@ -27,6 +28,16 @@ const CHUNK: usize = 4096;
 /// top, s ([`slip_lid`]): longer than sound's crossing of a region, shorter
 /// than the flow's spin-up.
 const LID_SLIP_S: f64 = 10.0;
+/// Room of the ghost lists: a chunk of the sorted particles (in layers of
+/// altitude) may hold the ground's few layers alone, or none of them (it
+/// then holds no room), and what it holds shifts as the flow moves
+/// particles between chunks: more than twice the entries leave room for that.
+const GHOST_ROOM: Room = Room {
+    first: 8,
+    grow_at: 0.5,
+    grow_to: 2.5,
+    lazy: true,
+};
 
 /// One substep of at most `max_dt` seconds.
 pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
@@ -93,13 +104,15 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
     let ghost_reach = k.h + p.dx;
     let vol = p.mass / p.rho0;
     let f = &mut sim.fluid;
+    let n = f.len();
     let (pos, set, list) = (&f.pos, &f.set, &f.list);
     let g = &sim.ghosts;
     g.used
         .par_iter()
         .for_each(|u| u.store(false, Ordering::Relaxed));
-    // (density, near pressure, close to the ground, factor) of SPH particle i.
-    let one = |i: usize| -> (f32, f32, u8, f32) {
+    // (density, near pressure, close to the ground, factor) of SPH particle
+    // i, listing its ghost neighbours.
+    let one = |i: usize, ghosts: &mut ListWriter| -> (f32, f32, u8, f32) {
         let xi = pos[i];
         let (mut d, mut dn) = (0.0f32, 0.0f32);
         let (mut gsum, mut gsq) = (Vec3::ZERO, 0.0f32);
@@ -125,6 +138,7 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
         let close = gap < ghost_reach as f64;
         if close {
             g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+                ghosts.push(j);
                 if !g.used[j].load(Ordering::Relaxed) {
                     g.used[j].store(true, Ordering::Relaxed);
                 }
@@ -142,33 +156,52 @@ pub(crate) fn density<const FACTOR: bool>(sim: &mut Sim) {
         let factor = if denom > 1.0e-12 { 1.0 / denom } else { 0.0 };
         (d, dn * p.near_k, u8::from(close), factor)
     };
+    // Per chunk of the lists, so that each chunk's ghost lists are written
+    // in order.
+    let chunk = |c: usize,
+                 rho: &mut [f32],
+                 near: &mut [f32],
+                 close: &mut [u8],
+                 mut factor: Option<&mut [f32]>,
+                 mut ghosts: ListWriter| {
+        for k in 0..rho.len() {
+            let i = c * LIST_CHUNK + k;
+            ghosts.next_particle();
+            let mut unused = 0.0;
+            let factor = factor.as_mut().map_or(&mut unused, |f| &mut f[k]);
+            if set[i] == Set::Sph {
+                (rho[k], near[k], close[k], *factor) = one(i, &mut ghosts);
+            } else {
+                near[k] = 0.0;
+                if FACTOR {
+                    (close[k], *factor) = (0, 0.0);
+                }
+            }
+        }
+        ghosts.close();
+    };
+    let ghost_lists = f.ghost_list.writers(n, GHOST_ROOM);
+    let (rho, near, close) = (
+        f.density.par_chunks_mut(LIST_CHUNK),
+        f.near.par_chunks_mut(LIST_CHUNK),
+        f.near_ground.par_chunks_mut(LIST_CHUNK),
+    );
     if FACTOR {
         (
-            &mut f.density,
-            &mut f.near,
-            &mut f.near_ground,
-            &mut f.factor,
+            rho,
+            near,
+            close,
+            f.factor.par_chunks_mut(LIST_CHUNK),
+            ghost_lists,
         )
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, (rho, near, close, factor))| {
-                (*rho, *near, *close, *factor) = if set[i] == Set::Sph {
-                    one(i)
-                } else {
-                    (*rho, 0.0, 0, 0.0)
-                };
-            });
+            .for_each(|(c, (r, n, cl, fa, g))| chunk(c, r, n, cl, Some(fa), g));
     } else {
-        (&mut f.density, &mut f.near, &mut f.near_ground)
+        (rho, near, close, ghost_lists)
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, (rho, near, close))| {
-                if set[i] == Set::Sph {
-                    (*rho, *near, *close, _) = one(i);
-                } else {
-                    *near = 0.0;
-                }
-            });
+            .for_each(|(c, (r, n, cl, g))| chunk(c, r, n, cl, None, g));
     }
 }
 
@@ -504,7 +537,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         &f.near,
         &f.list,
     );
-    let (above, hydro) = (&f.above, &f.hydro);
+    let (above, hydro, ghost_list) = (&f.above, &f.hydro, &f.ghost_list);
     let compressed = p.compressed_column();
     let close = &f.near_ground;
     let g = &sim.ghosts;
@@ -550,7 +583,7 @@ fn forces_with<const PRESSURE: bool, const EDDY: bool>(sim: &mut Sim, drive: Vec
         if close[i] == 1 {
             // A ghost pair takes the particle's own viscosity.
             let nu_ghost = if EDDY { nu_i } else { 1.0 };
-            g.grid.for_each_neighbour(&g.pos, xi, k.h2, |j, rij, r2| {
+            ghost_list.for_each_of(i, xi, &g.pos, k.h2, |j, rij, r2| {
                 let r = r2.sqrt();
                 let (mj, rj) = (g.mass[j], g.density[j]);
                 if PRESSURE {
