@@ -8,11 +8,12 @@
 //!     cargo run --release --example bench -- quick   # without the 1M box
 //!     cargo run --release --example bench -- quick pine   # scenes whose name has "pine"
 //!     cargo run --release --example bench -- flags   # each optional flag's cost per substep
+//!     cargo run --release --example bench -- developed [fast|balanced]   # pine's developed flow
 
 use std::time::Instant;
 use windsph::ffi::*;
 use windsph::glam::Vec3;
-use windsph::{Config, Domain, Flags, HeightField, Solver};
+use windsph::{Config, Domain, Flags, HeightField, Preset, Solver};
 
 const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
 
@@ -274,10 +275,59 @@ fn flag_costs() {
     }
 }
 
+/// `pine` in a developed flow, per preset (2 threads, WCSPH as the preset
+/// has it): 30 s of flow from the uniform wind, then the next 20 s timed.
+/// The substep's cost grows as the lattice disorders (docs/performance.md),
+/// so the first substeps' figures are too optimistic.
+#[allow(dead_code)] // as `main`
+fn developed(only: &[String]) {
+    println!("| pine, developed flow | SPH particles | substeps/s of flow | substep | particle-steps/s | real-time factor | bytes/particle |");
+    println!("|---|---|---|---|---|---|---|");
+    for (name, preset) in [("fast", Preset::Fast), ("balanced", Preset::Balanced)] {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        let mut cfg = Config::preset(preset);
+        cfg.half_extent_x_m = 750.0;
+        cfg.half_extent_y_m = 750.0;
+        cfg.threads = 2;
+        let mut d = Domain::new(cfg).unwrap();
+        pine(&mut d);
+        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+        let mut flow = 0.0;
+        while flow < 30.0 {
+            flow += d.substep(1.0).unwrap();
+        }
+        let (t, mut timed, mut steps, mut particle_steps) = (Instant::now(), 0.0, 0, 0.0);
+        while timed < 20.0 {
+            timed += d.substep(1.0).unwrap();
+            steps += 1;
+            particle_steps += d.stats().sph_particles as f64;
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let s = d.stats();
+        let all = s.sph_particles + s.inflow_particles + s.lid_particles + s.ghost_particles;
+        println!(
+            "| {name} | {} | {:.0} | {:.1} ms | {:.2} M | {:.3} | {:.0} |",
+            s.sph_particles,
+            steps as f64 / timed,
+            wall / steps as f64 * 1e3,
+            particle_steps / wall / 1e6,
+            timed / wall,
+            d.particle_heap_bytes() as f64 / all as f64,
+        );
+    }
+}
+
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     if std::env::args().any(|a| a == "flags") {
         flag_costs();
+        return;
+    }
+    if std::env::args().any(|a| a == "developed") {
+        let only: Vec<String> = std::env::args().skip(2).collect();
+        developed(&only);
         return;
     }
     let quick = std::env::args().any(|a| a == "quick");
