@@ -433,12 +433,12 @@ pub(super) fn slip_lid(sim: &mut Sim) {
         if set[i] != Set::Lid {
             return;
         }
-        let xi = pos[i];
-        let (mut w, mut v_in) = (0.0f32, Vec3::ZERO);
         if !list.reached(i) {
             *out = vel[i];
             return;
         }
+        let xi = pos[i];
+        let (mut w, mut v_in) = (0.0f32, Vec3::ZERO);
         grid.for_each_neighbour(pos, xi, k.h2, |j, _, r2| {
             if set[j] == Set::Sph {
                 let wj = k.poly6(r2);
