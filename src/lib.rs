@@ -48,6 +48,6 @@ pub use config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};
 pub use glam;
-pub use sample::{Force, Probe, Sample, Source};
+pub use sample::{Fields, Force, Probe, Sample, Source};
 pub use sph::Set;
 pub use terrain::{ColumnTop, Dem, GeoOrigin, HeightField, Placement};

@@ -103,12 +103,56 @@ pub struct Sample {
     pub source: Source,
 }
 
+/// What a sample computes besides the wind, density and source, which every
+/// sample gives. The wind alone is the cheapest sample (no gradient sums and
+/// no pass for the turbulence); a field not asked for reads 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Fields(pub u32);
+
+impl Fields {
+    /// The wind, density and source alone.
+    pub const WIND: Fields = Fields(0);
+    /// The wind's gradient, [`Sample::gradient`].
+    pub const GRADIENT: Fields = Fields(1 << 0);
+    /// The turbulence intensity, [`Sample::turbulence`].
+    pub const TURBULENCE: Fields = Fields(1 << 1);
+    /// Every field this library knows.
+    pub const ALL: Fields = Fields(0b11);
+
+    pub fn contains(self, other: Fields) -> bool {
+        self.0 & other.0 == other.0
+    }
+}
+
+/// One fluid particle within the support of a sample point: its position
+/// relative to the point, velocity and density.
+#[derive(Clone, Copy)]
+struct Near {
+    r: Vec3,
+    vel: Vec3,
+    density: f32,
+}
+
+thread_local! {
+    /// The sample point's neighbours, gathered once from the grid and read
+    /// by every sum of the sample: one walk over the cells (whose misses
+    /// dominate a random sample) instead of three. Per thread, because
+    /// samples run concurrently on a shared domain.
+    static NEAR: std::cell::RefCell<Vec<Near>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 impl Domain {
     /// The wind at many world points: `result[i]` is [`Domain::sample`] of
     /// `points[i]`. The points are queried in the order of the neighbour
     /// grid's cells, so that consecutive queries share cached memory; errors
     /// name the point (`positions[7][2] is NaN`) and come before any query.
     pub fn sample_batch(&self, points: &[DVec3]) -> Result<Vec<Sample>> {
+        self.sample_batch_fields(points, Fields::ALL)
+    }
+
+    /// [`Domain::sample_batch`] computing only `fields` besides the wind
+    /// ([`Domain::sample_fields`]).
+    pub fn sample_batch_fields(&self, points: &[DVec3], fields: Fields) -> Result<Vec<Sample>> {
         for (i, p) in points.iter().enumerate() {
             for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
                 if !v.is_finite() {
@@ -133,7 +177,7 @@ impl Domain {
         };
         let mut out = vec![none; points.len()];
         for (_, i) in order {
-            out[i as usize] = self.sample(points[i as usize])?;
+            out[i as usize] = self.sample_fields(points[i as usize], fields)?;
         }
         Ok(out)
     }
@@ -141,9 +185,23 @@ impl Domain {
     /// The wind at a world point (x, y, z), m. In 2D, y is ignored (the slice
     /// through the domain centre).
     pub fn sample(&self, point: DVec3) -> Result<Sample> {
+        self.sample_fields(point, Fields::ALL)
+    }
+
+    /// [`Domain::sample`] computing only `fields` besides the wind, density
+    /// and source; the others read 0. What it computes is the same, to the
+    /// bit, as in [`Domain::sample`].
+    pub fn sample_fields(&self, point: DVec3, fields: Fields) -> Result<Sample> {
         finite("position[0]", point.x)?;
         finite("position[1]", point.y)?;
         finite("position[2]", point.z)?;
+        if !Fields::ALL.contains(fields) {
+            return Err(crate::error::Error::invalid(format!(
+                "fields is {:#x}; the known fields are {:#x}",
+                fields.0,
+                Fields::ALL.0
+            )));
+        }
         let sim = self.sim()?;
         let y = if sim.two_d() { sim.anchor.y } else { point.y };
         let ground = sim.terrain.height(point.x, y);
@@ -153,18 +211,20 @@ impl Domain {
         if params.boundary_layer() && agl >= 0.0 && agl < level {
             // The wall function: the wind at the lowest resolved level, the
             // log law below it (module documentation).
-            let at_level = self.sample_over(point.x, y, ground, level)?;
+            let at_level = self.sample_over(point.x, y, ground, level, fields)?;
             let (z, zr) = (agl as f32, level as f32);
             let (f, fr) = (params.wind_factor(z), params.wind_factor(zr));
             let ratio = f / fr;
-            // d/dz of ln((z + z0)/z0)·log_ref.
-            let shear = params.log_ref / (z + params.z0) / fr;
             let w = at_level.wind;
             let mut gradient = at_level.gradient;
-            for i in 0..3 {
-                gradient[3 * i] *= ratio;
-                gradient[3 * i + 1] *= ratio;
-                gradient[3 * i + 2] = w[i] * shear;
+            if fields.contains(Fields::GRADIENT) {
+                // d/dz of ln((z + z0)/z0)·log_ref.
+                let shear = params.log_ref / (z + params.z0) / fr;
+                for i in 0..3 {
+                    gradient[3 * i] *= ratio;
+                    gradient[3 * i + 1] *= ratio;
+                    gradient[3 * i + 2] = w[i] * shear;
+                }
             }
             return Ok(Sample {
                 wind: w * ratio,
@@ -172,12 +232,12 @@ impl Domain {
                 ..at_level
             });
         }
-        self.sample_over(point.x, y, ground, agl)
+        self.sample_over(point.x, y, ground, agl, fields)
     }
 
-    /// [`Domain::sample`] at `agl` above the terrain `ground` at (x, y), from
-    /// the particles (no wall function).
-    fn sample_over(&self, x: f64, y: f64, ground: f64, agl: f64) -> Result<Sample> {
+    /// [`Domain::sample_fields`] at `agl` above the terrain `ground` at
+    /// (x, y), from the particles (no wall function).
+    fn sample_over(&self, x: f64, y: f64, ground: f64, agl: f64, fields: Fields) -> Result<Sample> {
         let sim = self.sim()?;
         let point = DVec3::new(x, y, ground + agl);
         // The fluid stands on its own ground, never below the terrain
@@ -187,15 +247,17 @@ impl Domain {
         let local = sim.to_local(DVec3::new(point.x, point.y, fluid_z));
         let rho0 = sim.params.rho0;
         // The undisturbed flow at this height over the fluid's ground: the
-        // frozen sets carry it, and it is the wind beyond them.
+        // frozen sets carry it, and it is the wind beyond them. Computed only
+        // where the sample uses it (most of the region does not).
         let column = sim.column();
         let xy = Vec2::new(local.x, local.y);
         let at = column.place(xy);
         let w = sim.wind;
-        let outer =
-            column.flow(xy, &at, (fluid_z - at.ground as f64) as f32, w) + Vec3::new(0.0, 0.0, w.z);
-        let global = Sample {
-            wind: outer,
+        let outer = || {
+            column.flow(xy, &at, (fluid_z - at.ground as f64) as f32, w) + Vec3::new(0.0, 0.0, w.z)
+        };
+        let global = |wind: Vec3| Sample {
+            wind,
             density: rho0,
             turbulence: 0.0,
             gradient: [0.0; 9],
@@ -203,9 +265,8 @@ impl Domain {
         };
         if point.z < ground {
             return Ok(Sample {
-                wind: Vec3::ZERO,
                 source: Source::BelowGround,
-                ..global
+                ..global(Vec3::ZERO)
             });
         }
         // The particles' sample fades into the undisturbed flow across the
@@ -224,46 +285,62 @@ impl Domain {
         let beyond = (1.0 - edge / k.h).clamp(0.0, 1.0);
         let fade = smoothstep(above.max(beyond));
         if fade >= 1.0 {
-            return Ok(global);
+            return Ok(global(outer()));
         }
-        let f = &sim.fluid;
-        // Weights (h² − r²)³, poly6 without its constant, which cancels;
-        // zero beyond the support, so every candidate adds without a branch.
-        // Positions relative to the point.
-        let (mut sw, mut sr, mut sv, mut sx) = (0.0f32, 0.0f32, Vec3::ZERO, Vec3::ZERO);
-        f.grid.for_each_range(local, |range| {
-            for j in range {
-                let r = f.pos[j] - local;
-                let d = (k.h2 - r.length_squared()).max(0.0);
+        NEAR.with_borrow_mut(|near| {
+            let f = &sim.fluid;
+            near.clear();
+            f.grid.for_each_range(local, |range| {
+                for j in range {
+                    let r = f.pos[j] - local;
+                    if k.h2 - r.length_squared() > 0.0 {
+                        near.push(Near {
+                            r,
+                            vel: f.vel[j],
+                            density: f.density[j],
+                        });
+                    }
+                }
+            });
+            // Weights (h² − r²)³, poly6 without its constant, which cancels.
+            // Positions relative to the point.
+            let (mut sw, mut sr, mut sv, mut sx) = (0.0f32, 0.0f32, Vec3::ZERO, Vec3::ZERO);
+            for n in near.iter() {
+                let d = k.h2 - n.r.length_squared();
                 let w = d * d * d;
                 sw += w;
-                sr += w * f.density[j];
-                sv += f.vel[j] * w;
-                sx += r * w;
+                sr += w * n.density;
+                sv += n.vel * w;
+                sx += n.r * w;
             }
-        });
-        // No particle (next to none) within the support: the undisturbed flow.
-        if sw <= 1e-6 * k.h2 * k.h2 * k.h2 {
-            return Ok(global);
-        }
-        let source = if sim.region.inside(rel) {
-            Source::Sph
-        } else {
-            Source::Inflow
-        };
-        let (mean_v, mean_x) = (sv / sw, sx / sw);
-        let fit = linear_part(sim, local, mean_v, mean_x);
-        // The fit's value at the point (relative positions: the point is 0).
-        let wind = mean_v - (fit.field * mean_x) * fit.weight;
-        let g = fit.gradient.to_cols_array();
-        let keep = 1.0 - fade;
-        Ok(Sample {
-            wind: wind * keep + outer * fade,
-            density: (sr / sw) * keep + rho0 * fade,
-            turbulence: fit.turbulence * keep,
-            // Column-major to row-major.
-            gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]].map(|v| v * keep),
-            source,
+            // No particle (next to none) within the support: the undisturbed flow.
+            if sw <= 1e-6 * k.h2 * k.h2 * k.h2 {
+                return Ok(global(outer()));
+            }
+            let source = if sim.region.inside(rel) {
+                Source::Sph
+            } else {
+                Source::Inflow
+            };
+            let (mean_v, mean_x) = (sv / sw, sx / sw);
+            let fit = linear_part(sim, near, mean_v, mean_x, fields);
+            // The fit's value at the point (relative positions: the point is 0).
+            let wind = mean_v - (fit.field * mean_x) * fit.weight;
+            let g = fit.gradient.to_cols_array();
+            let keep = 1.0 - fade;
+            let (wind, density) = if fade > 0.0 {
+                (wind * keep + outer() * fade, (sr / sw) * keep + rho0 * fade)
+            } else {
+                (wind, sr / sw)
+            };
+            Ok(Sample {
+                wind,
+                density,
+                turbulence: fit.turbulence * keep,
+                // Column-major to row-major.
+                gradient: [g[0], g[3], g[6], g[1], g[4], g[7], g[2], g[5], g[8]].map(|v| v * keep),
+                source,
+            })
         })
     }
 }
@@ -278,21 +355,33 @@ fn smoothstep(t: f32) -> f32 {
 /// The linear part of the flow about the Shepard means ([`linear_part`]).
 struct Linear {
     /// The corrected SPH gradient; 0 where the neighbours do not span the
-    /// space.
+    /// space, or where it was not asked for.
     gradient: Mat3,
     /// The weighted least-squares fit F: v ≈ v̄ + F(x − x̄).
     field: Mat3,
     /// How far the fit is trusted, 0 to 1: 0 at and below the correction
     /// matrix's determinant [`MIN_CORRECTION_DET`], 1 from twice it.
     weight: f32,
+    /// 0 where it was not asked for.
     turbulence: f32,
 }
 
-/// The corrected gradient at `local`, the least-squares linear fit and the
-/// turbulence intensity (module documentation), from the Shepard means of
-/// the velocity and of the position relative to `local`.
-fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3) -> Linear {
-    let f = &sim.fluid;
+/// The corrected gradient, the least-squares linear fit and the turbulence
+/// intensity (module documentation) from the neighbours `near` of the point
+/// and their Shepard means of the velocity and of the position relative to
+/// the point. The fit is always computed (the wind needs it); the gradient
+/// and the turbulence only when `fields` asks for them.
+fn linear_part(
+    sim: &crate::domain::Sim,
+    near: &[Near],
+    mean_v: Vec3,
+    mean_x: Vec3,
+    fields: Fields,
+) -> Linear {
+    let (gradient, turbulence) = (
+        fields.contains(Fields::GRADIENT),
+        fields.contains(Fields::TURBULENCE),
+    );
     let p = sim.params;
     let k = p.kernels;
     // With d = (h² − r²)/h², the poly6 weight is K h⁶ d³ and its gradient at
@@ -309,27 +398,24 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
     let (mut a, mut m, mut c) = (Mat3::ZERO, Mat3::ZERO, Mat3::ZERO);
     let (mut s, mut s2) = (Symmetric::default(), Symmetric::default());
     let (mut sw, mut sw2) = (0.0f32, 0.0f32);
-    f.grid.for_each_range(local, |range| {
-        for j in range {
-            let r = f.pos[j] - local;
-            let d = (k.h2 - r.length_squared()) / k.h2;
-            // Unlike the means' short sums, these are long enough that the
-            // candidates beyond the support (about half) are worth skipping.
-            if d <= 0.0 {
-                continue;
-            }
-            let (dv, dx) = (f.vel[j] - mean_v, r - mean_x);
-            let gw = r * (d * d);
+    for n in near {
+        let d = (k.h2 - n.r.length_squared()) / k.h2;
+        let (dv, dx) = (n.vel - mean_v, n.r - mean_x);
+        let gw = n.r * (d * d);
+        if gradient {
             a += outer(dv, gw);
-            m += outer(dx, gw);
-            let w = d * d * d;
-            c += outer(dv, dx * w);
-            s.add(dx, w);
+        }
+        // The correction matrix's determinant weighs the fit: the wind needs it.
+        m += outer(dx, gw);
+        let w = d * d * d;
+        c += outer(dv, dx * w);
+        s.add(dx, w);
+        sw += w;
+        if turbulence {
             s2.add(dx, w * w);
-            sw += w;
             sw2 += w * w;
         }
-    });
+    }
     let (a, mut m) = (a * scale, m * scale);
     let (mut s, s2) = (s.matrix(), s2.matrix());
     if sim.two_d() {
@@ -347,7 +433,11 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
     if det.is_nan() || det <= MIN_CORRECTION_DET {
         return none;
     }
-    let gradient = a * m.inverse();
+    let gradient = if gradient {
+        a * m.inverse()
+    } else {
+        Mat3::ZERO
+    };
     // Turbulence: the weighted RMS about the least-squares linear field,
     // whose residuals would otherwise read random motion low by the share of
     // it the fit absorbs. For independent velocities of equal variance σ²,
@@ -358,22 +448,21 @@ fn linear_part(sim: &crate::domain::Sim, local: Vec3, mean_v: Vec3, mean_x: Vec3
         return Linear { gradient, ..none };
     }
     let weight = smoothstep((det - MIN_CORRECTION_DET) / MIN_CORRECTION_DET);
-    let dof = sw - sw2 / sw - trace(s_inv * s2);
-    let mut sq = 0.0f32;
-    f.grid.for_each_range(local, |range| {
-        for j in range {
-            let r = f.pos[j] - local;
-            let d = (k.h2 - r.length_squared()) / k.h2;
-            if d > 0.0 {
-                let e = f.vel[j] - mean_v - fit * (r - mean_x);
-                sq += d * d * d * e.length_squared();
-            }
+    let turbulence = if turbulence {
+        let dof = sw - sw2 / sw - trace(s_inv * s2);
+        let mut sq = 0.0f32;
+        for n in near {
+            let d = (k.h2 - n.r.length_squared()) / k.h2;
+            let e = n.vel - mean_v - fit * (n.r - mean_x);
+            sq += d * d * d * e.length_squared();
         }
-    });
-    let turbulence = if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
-        0.0
+        if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
+            0.0
+        } else {
+            (sq / dof).sqrt()
+        }
     } else {
-        (sq / dof).sqrt()
+        0.0
     };
     Linear {
         gradient,
@@ -469,7 +558,7 @@ impl Domain {
                     p.drag_coefficient
                 )));
             }
-            let s = self.sample(p.position).map_err(|e| {
+            let s = self.sample_fields(p.position, Fields::WIND).map_err(|e| {
                 crate::error::Error::new(e.kind, format!("probes[{i}]: {}", e.message))
             })?;
             let rel = (s.wind - velocity).as_dvec3();
@@ -751,6 +840,90 @@ mod tests {
                 (mean - expected as f64).abs() < 3.0 * se,
                 "{dim:?}: turbulence {mean} ± {se} m/s for noise of {expected} m/s"
             );
+        }
+    }
+    /// A sample computes only the fields asked for, and what it computes is
+    /// the full sample's to the bit: the wind (with its fit), density and
+    /// source whatever the mask, the gradient and the turbulence when asked
+    /// and 0 when not. Random velocities give every sum its own value; the
+    /// points cover the SPH region, the wall function's layer, the fade
+    /// across the lid and the ring's edge, the region beyond it and the
+    /// ground.
+    #[test]
+    fn a_sample_computes_only_the_fields_asked_for() {
+        for dim in [Dim::Three, Dim::Two] {
+            let mut d = domain_with(dim, crate::Flags::BOUNDARY_LAYER);
+            impose(&mut d, |x, i| {
+                let r = (i as f32 * 0.618_034).fract() - 0.5;
+                Vec3::new(12.0 + r, 0.3 * r - 1.0, 0.01 * x.z - 0.2 * r)
+            });
+            let top = d.sim().unwrap().column().place(Vec2::ZERO).top as f64;
+            let mut pts = points(dim);
+            pts.extend([
+                DVec3::new(0.0, 0.0, 2.0),
+                DVec3::new(10.0, 0.0, top + 5.0),
+                DVec3::new(120.0, 0.0, 60.0),
+                DVec3::new(300.0, 0.0, 60.0),
+                DVec3::new(0.0, 0.0, -1.0),
+            ]);
+            let mut computed = [0usize; 2];
+            for p in &pts {
+                let all = d.sample(*p).unwrap();
+                computed[0] += (all.gradient != [0.0; 9]) as usize;
+                computed[1] += (all.turbulence != 0.0) as usize;
+                for fields in [
+                    Fields::WIND,
+                    Fields::GRADIENT,
+                    Fields::TURBULENCE,
+                    Fields::ALL,
+                ] {
+                    let s = d.sample_fields(*p, fields).unwrap();
+                    let at = format!("{dim:?} {p} {fields:?}");
+                    assert_eq!(
+                        s.wind.to_array().map(f32::to_bits),
+                        all.wind.to_array().map(f32::to_bits),
+                        "{at}"
+                    );
+                    assert_eq!(
+                        (s.density.to_bits(), s.source),
+                        (all.density.to_bits(), all.source),
+                        "{at}"
+                    );
+                    let gradient = if fields.contains(Fields::GRADIENT) {
+                        all.gradient
+                    } else {
+                        [0.0; 9]
+                    };
+                    assert_eq!(
+                        s.gradient.map(f32::to_bits),
+                        gradient.map(f32::to_bits),
+                        "{at}"
+                    );
+                    let turbulence = if fields.contains(Fields::TURBULENCE) {
+                        all.turbulence
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(s.turbulence.to_bits(), turbulence.to_bits(), "{at}");
+                }
+                let batch = d.sample_batch_fields(&[*p], Fields::WIND).unwrap();
+                assert_eq!(batch[0], d.sample_fields(*p, Fields::WIND).unwrap());
+            }
+            // The comparison means something only where the full sample has
+            // the fields: nearly every point here.
+            assert!(
+                computed.iter().all(|&n| n + 4 >= pts.len()),
+                "{dim:?}: {computed:?} of {}",
+                pts.len()
+            );
+            // Across the ring's outer support radius the particles' sample
+            // fades into the undisturbed flow: that path was taken.
+            assert_eq!(
+                d.sample(DVec3::new(120.0, 0.0, 60.0)).unwrap().source,
+                Source::Inflow
+            );
+            let e = d.sample_fields(pts[0], Fields(4)).unwrap_err();
+            assert!(e.message.contains("fields is 0x4"), "{}", e.message);
         }
     }
 }
