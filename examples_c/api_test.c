@@ -169,6 +169,8 @@ int main(void) {
   const double ref[3] = {30.0, -20.0, 140.0};
   double pts[9] = {30.0, -20.0, 150.0, 30.0, -20.0, 50.0, 30.0, -20.0, 1000.0};
   WsphSample batch[3];
+  WsphSample wind_only[3];
+  int i, k;
 
   /* Names and version. */
   CHECK(strcmp(wsph_status_name(WSPH_ERR_IO), "WSPH_ERR_IO") == 0);
@@ -232,6 +234,21 @@ int main(void) {
   CHECK(wsph_domain_sample_wind_batch(d, pts, 3, batch) == WSPH_OK);
   CHECK(batch[0].source == WSPH_SOURCE_SPH && batch[1].source == WSPH_SOURCE_BELOW_GROUND &&
         batch[2].source == WSPH_SOURCE_GLOBAL);
+  /* The wind alone: the same wind, density and source to the bit, no gradient, no turbulence. */
+  CHECK(wsph_domain_sample_wind_batch_fields(d, pts, 3, 0, wind_only) == WSPH_OK);
+  for (i = 0; i < 3; i++) {
+    CHECK(memcmp(wind_only[i].wind_mps, batch[i].wind_mps, sizeof batch[i].wind_mps) == 0);
+    CHECK(wind_only[i].density_kgm3 == batch[i].density_kgm3 && wind_only[i].source == batch[i].source);
+    CHECK(wind_only[i].turbulence_mps == 0.0f);
+    for (k = 0; k < 9; k++) CHECK(wind_only[i].gradient[k] == 0.0f);
+  }
+  CHECK(batch[0].gradient[0] != 0.0f || batch[0].gradient[4] != 0.0f || batch[0].gradient[8] != 0.0f);
+  CHECK(wsph_domain_sample_wind_batch_fields(d, pts, 3, WSPH_FIELDS_ALL, wind_only) == WSPH_OK);
+  CHECK(memcmp(wind_only, batch, sizeof batch) == 0);
+  wind_only[0].source = 77;
+  EXPECT(wsph_domain_sample_wind_batch_fields(d, pts, 3, 0x10, wind_only), WSPH_ERR_INVALID_ARGUMENT,
+         "fields is 0x10");
+  CHECK(wind_only[0].source == 77);
   probe.position[0] = 30.0;
   probe.position[1] = -20.0;
   probe.position[2] = 150.0;

@@ -268,12 +268,31 @@ int main(void) {
       size_t n = CHANCE(3) ? PICK(batch_counts) : BATCH;
       for (i = 0; i < BATCH * 3; i++)
         positions[i] = CHANCE(16) ? PICK(anything) : (double)(next() % 600) - 300.0;
-      st = wsph_domain_sample_wind_batch(some_domain(), CHANCE(8) ? NULL : positions, n,
-                                         CHANCE(8) ? NULL : samples);
+      /* Half the calls ask for some fields only, now and then with bits the library does not know. */
+      uint32_t fields = CHANCE(2) ? WSPH_FIELDS_ALL : CHANCE(4) ? (uint32_t)next() : (uint32_t)(next() % 4);
+      st = fields == WSPH_FIELDS_ALL && CHANCE(2)
+               ? wsph_domain_sample_wind_batch(some_domain(), CHANCE(8) ? NULL : positions, n,
+                                               CHANCE(8) ? NULL : samples)
+               : wsph_domain_sample_wind_batch_fields(some_domain(), CHANCE(8) ? NULL : positions, n, fields,
+                                                      CHANCE(8) ? NULL : samples);
+      if (st == WSPH_OK && (fields & ~WSPH_FIELDS_ALL) != 0) {
+        fprintf(stderr, "fuzz_test: call %lu: fields %#x accepted\n", call, (unsigned)fields);
+        failures++;
+      }
       if (st == WSPH_OK)
         for (i = 0; i < (int)n; i++) {
+          int k;
           finite_or_fail(samples[i].wind_mps, 3, call, "a batch sample's wind");
           finite_or_fail(&samples[i].density_kgm3, 1, call, "a batch sample's density");
+          for (k = 0; k < 9; k++)
+            if (!(fields & WSPH_FIELD_GRADIENT) && samples[i].gradient[k] != 0.0f) {
+              fprintf(stderr, "fuzz_test: call %lu: a gradient not asked for is %g\n", call, samples[i].gradient[k]);
+              failures++;
+            }
+          if (!(fields & WSPH_FIELD_TURBULENCE) && samples[i].turbulence_mps != 0.0f) {
+            fprintf(stderr, "fuzz_test: call %lu: a turbulence not asked for is %g\n", call, samples[i].turbulence_mps);
+            failures++;
+          }
         }
       break;
     }

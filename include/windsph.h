@@ -54,6 +54,16 @@
 // above the terrain as that height above the envelope.
 #define WSPH_FLAG_EXACT_TERRAIN (1 << 5)
 
+// `wsph_domain_sample_wind_batch_fields`'s `fields`: the wind's gradient.
+// Every sample has the wind, density and source; 0 asks for them alone.
+#define WSPH_FIELD_GRADIENT (1 << 0)
+
+// `wsph_domain_sample_wind_batch_fields`'s `fields`: the turbulence intensity.
+#define WSPH_FIELD_TURBULENCE (1 << 1)
+
+// Every field: what `wsph_domain_sample_wind` and `_batch` compute.
+#define WSPH_FIELDS_ALL (WSPH_FIELD_GRADIENT | WSPH_FIELD_TURBULENCE)
+
 // `WsphConfig.ghost_layout`: along the terrain normal (default).
 #define WSPH_GHOSTS_NORMAL 0
 
@@ -410,6 +420,21 @@ WsphStatus wsph_domain_sample_wind_batch(const struct WsphDomain *d,
                                          const double *positions,
                                          size_t count,
                                          struct WsphSample *out);
+
+// `wsph_domain_sample_wind_batch` computing only `fields` (WSPH_FIELD_*,
+// or-ed) besides the wind, density and source, which every sample has; the
+// fields not asked for are written as 0. A caller that reads the wind
+// alone passes 0 and pays only for it. What is computed equals, to the bit,
+// what `wsph_domain_sample_wind_batch` gives. A bit this library does not
+// know is `WSPH_ERR_INVALID_ARGUMENT`.
+//
+// # Safety
+// As `wsph_domain_sample_wind_batch`.
+WsphStatus wsph_domain_sample_wind_batch_fields(const struct WsphDomain *d,
+                                                const double *positions,
+                                                size_t count,
+                                                uint32_t fields,
+                                                struct WsphSample *out);
 
 // Force and moment of the air on `count` probes of an aircraft moving at
 // `aircraft_velocity_mps`, about `reference_point`.

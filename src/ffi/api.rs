@@ -6,7 +6,7 @@ use super::types::*;
 use crate::config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver, Wall};
 use crate::domain::{Domain, Stats};
 use crate::error::Error;
-use crate::sample::{Probe, Sample, Source};
+use crate::sample::{Fields, Probe, Sample, Source};
 use crate::terrain::HeightField;
 use glam::{DVec3, Vec3};
 use std::ffi::c_char;
@@ -579,12 +579,42 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch(
     count: usize,
     out: *mut WsphSample,
 ) -> WsphStatus {
+    // SAFETY: the caller's guarantees, passed on.
+    unsafe { wsph_domain_sample_wind_batch_fields(d, positions, count, WSPH_FIELDS_ALL, out) }
+}
+
+/// `wsph_domain_sample_wind_batch` computing only `fields` (WSPH_FIELD_*,
+/// or-ed) besides the wind, density and source, which every sample has; the
+/// fields not asked for are written as 0. A caller that reads the wind
+/// alone passes 0 and pays only for it. What is computed equals, to the bit,
+/// what `wsph_domain_sample_wind_batch` gives. A bit this library does not
+/// know is `WSPH_ERR_INVALID_ARGUMENT`.
+///
+/// # Safety
+/// As `wsph_domain_sample_wind_batch`.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_sample_wind_batch_fields(
+    d: *const WsphDomain,
+    positions: *const f64,
+    count: usize,
+    fields: u32,
+    out: *mut WsphSample,
+) -> WsphStatus {
     ffi_guard!({
         check_null!(d, positions, out);
         if count > MAX_BATCH {
             return error::set(
                 WSPH_ERR_INVALID_ARGUMENT,
                 format!("count is {count}; at most {MAX_BATCH}"),
+            );
+        }
+        if fields & !WSPH_FIELDS_ALL != 0 {
+            return error::set(
+                WSPH_ERR_INVALID_ARGUMENT,
+                format!(
+                    "fields is {fields:#x}; the known bits are WSPH_FIELD_GRADIENT | \
+                     WSPH_FIELD_TURBULENCE ({WSPH_FIELDS_ALL:#x})"
+                ),
             );
         }
         // SAFETY: the caller provides 3·count doubles (count ≤ MAX_BATCH, no overflow).
@@ -595,7 +625,7 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch(
             .chunks_exact(3)
             .map(|c| DVec3::new(c[0], c[1], c[2]))
             .collect();
-        let samples = try_ffi!(d.inner.sample_batch(&points));
+        let samples = try_ffi!(d.inner.sample_batch_fields(&points, Fields(fields)));
         // SAFETY: the caller provides `count` writable samples.
         let o = unsafe { std::slice::from_raw_parts_mut(out, count) };
         for (o, s) in o.iter_mut().zip(&samples) {

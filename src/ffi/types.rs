@@ -69,6 +69,14 @@ pub const WSPH_FLAG_BOUNDARY_LAYER: u32 = 1 << 4;
 /// above the terrain as that height above the envelope.
 pub const WSPH_FLAG_EXACT_TERRAIN: u32 = 1 << 5;
 
+/// `wsph_domain_sample_wind_batch_fields`'s `fields`: the wind's gradient.
+/// Every sample has the wind, density and source; 0 asks for them alone.
+pub const WSPH_FIELD_GRADIENT: u32 = 1 << 0;
+/// `wsph_domain_sample_wind_batch_fields`'s `fields`: the turbulence intensity.
+pub const WSPH_FIELD_TURBULENCE: u32 = 1 << 1;
+/// Every field: what `wsph_domain_sample_wind` and `_batch` compute.
+pub const WSPH_FIELDS_ALL: u32 = WSPH_FIELD_GRADIENT | WSPH_FIELD_TURBULENCE;
+
 /// `WsphConfig.ghost_layout`: along the terrain normal (default).
 pub const WSPH_GHOSTS_NORMAL: u32 = 0;
 /// `WsphConfig.ghost_layout`: the thesis's vertical stacks.
