@@ -1,7 +1,7 @@
 //! Throughput table: for each scene and thread count, the SPH particle-steps
 //! per second, the real-time factor, neighbours per particle and heap bytes
-//! per particle (all sets counted); for `pine`, the cost of a wind sample
-//! (a batch of 10 000 random points through `wsph_domain_sample_wind_batch`)
+//! per particle (all sets counted); for `pine`, the cost of a sample (a
+//! batch of 10 000 random points, with every field and with the wind alone)
 //! and of the force on 32 probes, on one thread.
 //!
 //!     cargo run --release --example bench            # every scene
@@ -118,8 +118,18 @@ fn run(scene: &Scene, solver: Solver, threads: u32) -> (Domain, f64, f64) {
     (d, median(wall), median(sim))
 }
 
-/// ns per sample and µs per 32-probe force, through the C API, one thread.
-fn sample_costs() -> (f64, f64) {
+/// What the caller pays to read the air, through the C API, one thread.
+struct SampleCosts {
+    /// ns per sample, every field.
+    all: f64,
+    /// ns per sample, the wind alone.
+    wind: f64,
+    /// µs per force on 32 probes in the fluid, and above the column.
+    force_inside: f64,
+    force_above: f64,
+}
+
+fn sample_costs() -> SampleCosts {
     let mut cfg = std::mem::MaybeUninit::<WsphConfig>::uninit();
     // SAFETY: wsph_config_default writes the whole struct.
     let mut cfg = unsafe {
@@ -162,45 +172,74 @@ fn sample_costs() -> (f64, f64) {
         pts.extend_from_slice(&[x, y, z + 5.0 + rnd() * 290.0]);
     }
     let mut out = vec![WsphSample::default(); count];
-    let mut per_sample = Vec::new();
+    // Every field and the wind alone, alternated so that the machine's drift
+    // falls on both.
+    let (mut per_sample, mut per_wind) = (Vec::new(), Vec::new());
     for _ in 0..7 {
-        let t = Instant::now();
-        // SAFETY: 3·count positions, count samples.
-        let s = unsafe { wsph_domain_sample_wind_batch(d, pts.as_ptr(), count, out.as_mut_ptr()) };
-        per_sample.push(t.elapsed().as_secs_f64() * 1e9 / count as f64);
-        assert_eq!(s, WSPH_OK);
-    }
-    let probes: Vec<WsphProbe> = (0..32)
-        .map(|k| WsphProbe {
-            position: [c[0] + (k as f64 - 16.0) * 0.5, c[1], pts[2] + 100.0],
-            area_m2: 0.5,
-            drag_coefficient: 0.1,
-        })
-        .collect();
-    let mut force = WsphForce::default();
-    let v = [25.0f32, 0.0, 0.0];
-    let mut per_force = Vec::new();
-    for _ in 0..7 {
-        let t = Instant::now();
-        for _ in 0..1000 {
-            // SAFETY: 32 probes, valid vectors.
+        for (fields, costs) in [(WSPH_FIELDS_ALL, &mut per_sample), (0, &mut per_wind)] {
+            let t = Instant::now();
+            // SAFETY: 3·count positions, count samples.
             let s = unsafe {
-                wsph_domain_sample_force(
+                wsph_domain_sample_wind_batch_fields(
                     d,
-                    probes.as_ptr(),
-                    32,
-                    v.as_ptr(),
-                    probes[16].position.as_ptr(),
-                    &mut force,
+                    pts.as_ptr(),
+                    count,
+                    fields,
+                    out.as_mut_ptr(),
                 )
             };
+            costs.push(t.elapsed().as_secs_f64() * 1e9 / count as f64);
             assert_eq!(s, WSPH_OK);
         }
-        per_force.push(t.elapsed().as_secs_f64() * 1e6 / 1000.0);
+    }
+    // A wingspan of 32 probes across the wind, 100 m above the centre's
+    // ground (in the fluid), and 100 m above the first random point's height
+    // (above the column here: the undisturbed flow).
+    let mut ground = 0.0;
+    // SAFETY: valid pointers.
+    unsafe { wsph_domain_terrain_height(d, c[0], c[1], &mut ground) };
+    let mut per_force = [Vec::new(), Vec::new()];
+    for (z, costs) in [ground + 100.0, pts[2] + 100.0]
+        .into_iter()
+        .zip(&mut per_force)
+    {
+        let probes: Vec<WsphProbe> = (0..32)
+            .map(|k| WsphProbe {
+                position: [c[0] + (k as f64 - 16.0) * 0.5, c[1], z],
+                area_m2: 0.5,
+                drag_coefficient: 0.1,
+            })
+            .collect();
+        let mut force = WsphForce::default();
+        let v = [25.0f32, 0.0, 0.0];
+        for _ in 0..7 {
+            let t = Instant::now();
+            for _ in 0..1000 {
+                // SAFETY: 32 probes, valid vectors.
+                let s = unsafe {
+                    wsph_domain_sample_force(
+                        d,
+                        probes.as_ptr(),
+                        32,
+                        v.as_ptr(),
+                        probes[16].position.as_ptr(),
+                        &mut force,
+                    )
+                };
+                assert_eq!(s, WSPH_OK);
+            }
+            costs.push(t.elapsed().as_secs_f64() * 1e6 / 1000.0);
+        }
     }
     // SAFETY: created above.
     unsafe { wsph_domain_destroy(d) };
-    (median(per_sample), median(per_force))
+    let [inside, above] = per_force.map(median);
+    SampleCosts {
+        all: median(per_sample),
+        wind: median(per_wind),
+        force_inside: inside,
+        force_above: above,
+    }
 }
 
 /// The cost of each optional flag per substep on `pine` (2 threads): every
@@ -385,10 +424,19 @@ pub fn table(quick: bool, only: &[String]) {
     if !only.is_empty() && !only.iter().any(|o| o == "sample") {
         return;
     }
-    let (ns, us) = sample_costs();
+    let SampleCosts {
+        all,
+        wind,
+        force_inside,
+        force_above,
+    } = sample_costs();
     println!();
     println!("| pine, one thread | cost |");
     println!("|---|---|");
-    println!("| wind sample (batch of 10 000 random points, `wsph_domain_sample_wind_batch`) | {ns:.0} ns |");
-    println!("| force on 32 probes (`wsph_domain_sample_force`) | {us:.2} µs |");
+    println!("| sample, every field (batch of 10 000 random points, `wsph_domain_sample_wind_batch`) | {all:.0} ns |");
+    println!("| sample, the wind alone (the same points, `wsph_domain_sample_wind_batch_fields`, fields 0) | {wind:.0} ns |");
+    println!("| force on 32 probes 100 m above the centre's ground, in the fluid (`wsph_domain_sample_force`) | {force_inside:.2} µs |");
+    println!(
+        "| force on 32 probes above the column (the undisturbed flow) | {force_above:.2} µs |"
+    );
 }
