@@ -8,11 +8,16 @@
 //!
 //! Module map (concepts, as in salva):
 //! - [`config`]: the scene configuration, defaults and all validation.
-//! - [`sph`]: kernels, neighbour grid, particle state, the solver step.
+//! - [`sph`]: kernels, neighbour grid and lists, particle state.
 //! - [`terrain`]: the height field, its sampling and swept collision,
 //!   elevation files and geodetic helpers.
 //! - [`boundary`]: ghost particles under the terrain; inflow ring and lid.
+//! - `sim`: the simulation state and the step recipe, one function per
+//!   solver (`sim::wcsph::substep`, `sim::dfsph::substep`).
 //! - [`domain`]: a [`Domain`] ties terrain, particle sets and wind together.
+//!
+//! Each module uses only those listed before it (and `config`, `error`):
+//! ffi → sample → domain → sim → boundary → sph → terrain.
 //! - [`sample`]: the wind at a point; force and moment on probes.
 //! - [`ffi`]: the C ABI only (handles, status codes, last error, panic guard).
 //!
@@ -41,6 +46,7 @@ pub mod domain;
 pub mod error;
 pub mod ffi;
 pub mod sample;
+pub(crate) mod sim;
 pub mod sph;
 pub mod terrain;
 

@@ -372,7 +372,7 @@ struct Linear {
 /// the point. The fit is always computed (the wind needs it); the gradient
 /// and the turbulence only when `fields` asks for them.
 fn linear_part(
-    sim: &crate::domain::Sim,
+    sim: &crate::sim::Sim,
     near: &[Near],
     mean_v: Vec3,
     mean_x: Vec3,

@@ -4,7 +4,7 @@
 //! ring and the lid at that profile's heights and the ghosts stand for air at
 //! their own density; the solver takes the hydrostatic pressure off and adds
 //! its force exactly, and calibrates the compressed lattice's density sums
-//! (`solver::hydrostatic`), so the column starts at rest.
+//! (`sim::wcsph::hydrostatic`), so the column starts at rest.
 //!
 //! The target (the accuracy issue, 1c): every layer's mean density and mean
 //! pressure within 1% of the solution. Pressure is measured against the

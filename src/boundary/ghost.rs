@@ -60,7 +60,7 @@ pub struct Ghosts {
     pub mass: Vec<f32>,
     /// WCSPH with gravity only (empty otherwise): the background pressure
     /// at the ghost's altitude, the part its `pressure` leaves out, as the
-    /// fluid's does ([`crate::sph::solver::hydrostatic`]).
+    /// fluid's does (`sim::wcsph::hydrostatic`).
     pub background: Vec<f32>,
     /// Altitude of the background's ground: the mean height of the ghosts'
     /// foot points, set with the layout.
@@ -331,7 +331,7 @@ impl Ghosts {
                 };
                 let (pressure, density) = if compressed {
                     // The fluid's pressures leave out the hydrostatic part
-                    // (`solver::hydrostatic`): the ghost mirrors the rest and
+                    // (`sim::wcsph::hydrostatic`): the ghost mirrors the rest and
                     // has the hydrostatic density at its own height.
                     (p_m, p.density(p_m + background[g]))
                 } else if p.gravity != 0.0 {

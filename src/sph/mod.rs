@@ -1,11 +1,9 @@
 //! The SPH fluid: kernels, neighbour grid, particle state (one struct of
 //! arrays) and the solver step.
 
-pub(crate) mod dfsph;
 pub mod grid;
 pub mod kernel;
 pub mod list;
-pub(crate) mod solver;
 
 use crate::config::{Config, Dim, Flags, PressureKernel, Solver};
 use glam::Vec3;
@@ -347,7 +345,7 @@ pub struct Fluid {
     pub above: Vec<f32>,
     /// WCSPH with gravity only (empty otherwise): every fluid particle's
     /// background density, the hydrostatic column's at its altitude above
-    /// the ghosts' datum ([`crate::sph::solver::hydrostatic`]).
+    /// the ghosts' datum (`sim::wcsph::hydrostatic`).
     pub hydro: Vec<f32>,
     /// Whether an SPH particle is close enough to the ground to have ghost
     /// neighbours (1) or not (0); set by the density pass.
@@ -356,7 +354,7 @@ pub struct Fluid {
     /// caught up with (1), or one with a lid within half a spacing (2).
     pub crowded: Vec<u8>,
     /// WCSPH: scratch of the open boundary's pressures
-    /// ([`crate::sph::solver::open_boundary`]), swapped with `pressure`.
+    /// (`sim::wcsph::open_boundary`), swapped with `pressure`.
     pub boundary_pressure: Vec<f32>,
     /// DFSPH only (empty otherwise): the factor α_i (the inverse diagonal of
     /// the pressure system) and the residual of its solve.

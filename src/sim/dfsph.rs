@@ -24,8 +24,8 @@
 //! particle and the mean is a fixed-chunk sum, so the result does not depend
 //! on the number of threads.
 
-use crate::domain::Sim;
-use crate::sph::solver::{self, chunked_sum, Outcome};
+use crate::sim::wcsph::{self, chunked_sum, Outcome};
+use crate::sim::Sim;
 use crate::sph::Set;
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
@@ -56,21 +56,21 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     let tolerance = sim.params.max_density_error as f64;
     // 1. Density, near pressure and the factors α_i, over fluid and ghosts;
     //    with the boundary layer, every particle's height above ground.
-    solver::density::<true>(sim);
-    solver::heights(sim);
+    wcsph::density::<true>(sim);
+    wcsph::heights(sim);
     // 2. Ghosts: velocity and density from their mirrored interpolation
     //    points; without the boundary layer the lid slips along the top.
-    solver::slip_lid(sim);
+    wcsph::slip_lid(sim);
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
     // 3. Divergence solve: the density rate that would make the tolerated
     //    error within one substep.
     ghost_gradient(sim);
     sim.iterations[0] = solve(sim, Solve::Divergence, tolerance / sim.next_dt);
     // 4. Accelerations other than pressure: near pressure, viscosity, body forces.
-    let drive = solver::wind_drive(sim);
-    solver::forces::<false>(sim, drive);
+    let drive = wcsph::wind_drive(sim);
+    wcsph::forces::<false>(sim, drive);
     // 5. Time step: Courant on the flow speed, acceleration and viscosity limits.
-    let (dt, stable) = solver::stable_dt(sim, max_dt);
+    let (dt, stable) = wcsph::stable_dt(sim, max_dt);
     sim.next_dt = stable;
     // 6. Predicted velocities.
     kick(sim, dt as f32);
@@ -78,9 +78,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     ghost_gradient(sim);
     sim.iterations[1] = solve(sim, Solve::Density(dt as f32), tolerance);
     // 8. Positions from the corrected velocities, with swept terrain collision.
-    let mut finite = solver::integrate(sim, dt as f32, false);
+    let mut finite = wcsph::integrate(sim, dt as f32, false);
     // 9. Frozen sets move with the global wind at their stored height above ground.
-    let (moved, ok) = solver::advect_frozen(sim, dt as f32);
+    let (moved, ok) = wcsph::advect_frozen(sim, dt as f32);
     finite &= ok;
     // 10. Set changes at the inflow threshold; wrap at the footprint's edge.
     sim.exchange_sets(moved);

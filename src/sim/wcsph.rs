@@ -7,7 +7,7 @@
 
 use crate::boundary::{characteristic_pressure, ghost};
 use crate::config::PressureKernel;
-use crate::domain::{Motion, Sim};
+use crate::sim::{Motion, Sim};
 use crate::sph::list::{ListWriter, Room, CHUNK as LIST_CHUNK};
 use crate::sph::{Kernels, Params, Set};
 use glam::{DVec3, Vec2, Vec3};
@@ -279,7 +279,7 @@ pub(super) fn heights(sim: &mut Sim) {
     if !sim.params.boundary_layer() {
         return;
     }
-    let column = crate::domain::column_of(
+    let column = crate::sim::column_of(
         &sim.ground,
         &sim.top,
         sim.anchor,
@@ -337,7 +337,7 @@ pub(super) fn open_boundary(sim: &mut Sim) {
     let k = sim.params.kernels;
     let impedance = sim.params.rho0 * sim.params.c;
     let (region, c) = (sim.region, sim.center_local());
-    let column = crate::domain::column_of(
+    let column = crate::sim::column_of(
         &sim.ground,
         &sim.top,
         sim.anchor,
@@ -381,7 +381,7 @@ pub(super) fn open_boundary(sim: &mut Sim) {
                 // field it stands for downstream is the undisturbed flow
                 // (`domain::outflow_state`).
                 Set::Outflow => {
-                    let st = crate::domain::outflow_state(&column, dx, wind, p, agl[i]);
+                    let st = crate::sim::outflow_state(&column, dx, wind, p, agl[i]);
                     (region.inward_normal(p - c).extend(0.0), st.vel)
                 }
                 _ => (region.inward_normal(p - c).extend(0.0), vel[i]),
@@ -416,7 +416,7 @@ pub(super) fn slip_lid(sim: &mut Sim) {
         return;
     }
     let k = sim.params.kernels;
-    let column = crate::domain::column_of(
+    let column = crate::sim::column_of(
         &sim.ground,
         &sim.top,
         sim.anchor,
@@ -780,7 +780,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
     let phase = region.phase(sim.travel);
     let reach = params.kernels.h;
     let bl = params.boundary_layer();
-    let column = crate::domain::column_of(
+    let column = crate::sim::column_of(
         &sim.ground,
         &sim.top,
         sim.anchor,
@@ -815,7 +815,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 // undisturbed flow (which it carries), at its height above
                 // the ground.
                 let p = Vec2::new(x.x, x.y) + Vec2::new(v.x, v.y) * dt;
-                let st = crate::domain::outflow_state(&column, dx, wind, p, *agl);
+                let st = crate::sim::outflow_state(&column, dx, wind, p, *agl);
                 *v = st.vel;
                 *x = Vec3::new(p.x, p.y, st.z);
                 *rho = st.density;
@@ -834,14 +834,14 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 // is the air that left the region, off the lattice, and the
                 // SPH air at the region's edge feels it.
                 let rel = p - c;
-                let layer = crate::domain::lid_layer(*agl, dx);
+                let layer = crate::sim::lid_layer(*agl, dx);
                 let lattice_at = |q: Vec2| {
                     let at = column.place(q);
-                    layer + crate::domain::lid_offset(&column, &at, dx, capacity)
+                    layer + crate::sim::lid_offset(&column, &at, dx, capacity)
                 };
                 let shed = |agl: f32| {
                     let relax =
-                        (-moved.length() / (crate::domain::LID_RELAXATION_SPACINGS * dx)).exp();
+                        (-moved.length() / (crate::sim::LID_RELAXATION_SPACINGS * dx)).exp();
                     layer + (agl - layer) * relax
                 };
                 *agl = if region.inside_at(rel, phase) {
@@ -866,7 +866,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                     shed(*agl)
                 };
             }
-            let st = crate::domain::frozen_state(&column, dx, wind, s, p, *agl);
+            let st = crate::sim::frozen_state(&column, dx, wind, s, p, *agl);
             *x = Vec3::new(p.x, p.y, st.z);
             *v = if s == Set::Lid && !params.boundary_layer() {
                 // The lid keeps the velocity along the top that it has taken
