@@ -97,16 +97,36 @@ impl Grid {
 
     #[inline]
     fn at(&self, x: f64, y: f64) -> f64 {
-        let (i, j, fu, fv) = self.cell_of(x, y);
+        self.at_cell(self.cell_of(x, y))
+    }
+
+    /// The value at a place [`Grid::cell_of`] found, in this grid or in one
+    /// of the same cells ([`Grid::same_cells`]).
+    #[inline]
+    fn at_cell(&self, (i, j, fu, fv): (usize, usize, f64, f64)) -> f64 {
         let a = self.at_ij(i, j) + (self.at_ij(i + 1, j) - self.at_ij(i, j)) * fu;
         let b = self.at_ij(i, j + 1) + (self.at_ij(i + 1, j + 1) - self.at_ij(i, j + 1)) * fu;
         a + (b - a) * fv
     }
 
-    /// Gradient of the bilinear surface; 0 across the edges.
+    /// Whether `other` has the same cells, so that a place found in one
+    /// reads the other.
+    fn same_cells(&self, other: &Grid) -> bool {
+        (self.x0, self.y0, self.cell, self.cols, self.rows)
+            == (other.x0, other.y0, other.cell, other.cols, other.rows)
+    }
+
+    /// The value and the gradient at (x, y), the cell found once.
     #[inline]
-    fn gradient(&self, x: f64, y: f64) -> (f64, f64) {
-        let (i, j, fu, fv) = self.cell_of(x, y);
+    fn at_with_gradient(&self, x: f64, y: f64) -> (f64, (f64, f64)) {
+        let c = self.cell_of(x, y);
+        (self.at_cell(c), self.gradient_in(x, y, c))
+    }
+
+    /// Gradient of the bilinear surface at (x, y) in the cell `cell_of`
+    /// found there; 0 across the edges.
+    #[inline]
+    fn gradient_in(&self, x: f64, y: f64, (i, j, fu, fv): (usize, usize, f64, f64)) -> (f64, f64) {
         let (h00, h10) = (self.at_ij(i, j), self.at_ij(i + 1, j));
         let (h01, h11) = (self.at_ij(i, j + 1), self.at_ij(i + 1, j + 1));
         let u_raw = (x - self.x0) / self.cell;
@@ -131,6 +151,7 @@ impl Grid {
 
 /// The potential flow's velocity perturbation per unit of undisturbed wind
 /// at one height above the top: the response to a wind along x and along y.
+/// Every grid of a level has the same cells (asserted where they are made).
 #[derive(Clone, Debug, Default)]
 struct Level {
     dz: f64,
@@ -320,8 +341,7 @@ impl ColumnTop {
         ground_gradient: (f64, f64),
     ) -> (f64, (f64, f64)) {
         let y = if self.two_d { self.slice_y } else { y };
-        let a = self.surface.at(x, y);
-        let ga = self.surface.gradient(x, y);
+        let (a, ga) = self.surface.at_with_gradient(x, y);
         let b = ground + self.min_depth;
         let gb = ground_gradient;
         let d = a - b;
@@ -347,17 +367,19 @@ impl ColumnTop {
     /// potential flow's, continued upward (module documentation).
     pub fn perturbation(&self, x: f64, y: f64, dz: f64, wind: Vec3) -> Vec3 {
         let y = if self.two_d { self.slice_y } else { y };
+        // A level's grids share their cells (`Level`): the place is found once.
         let at = |l: &Level| -> Vec3 {
+            let c = l.along_x[0].cell_of(x, y);
             let mut v = Vec3::new(
-                l.along_x[0].at(x, y) as f32,
-                l.along_x[1].at(x, y) as f32,
-                l.along_x[2].at(x, y) as f32,
+                l.along_x[0].at_cell(c) as f32,
+                l.along_x[1].at_cell(c) as f32,
+                l.along_x[2].at_cell(c) as f32,
             ) * wind.x;
             if !self.two_d {
                 v += Vec3::new(
-                    l.along_y[0].at(x, y) as f32,
-                    l.along_y[1].at(x, y) as f32,
-                    l.along_y[2].at(x, y) as f32,
+                    l.along_y[0].at_cell(c) as f32,
+                    l.along_y[1].at_cell(c) as f32,
+                    l.along_y[2].at_cell(c) as f32,
                 ) * wind.y;
             }
             v
@@ -875,7 +897,7 @@ impl Spectral {
                         C64::new((-(kx.hypot(ky)) * dz).exp(), 0.0)
                     })
                 };
-                Level {
+                let level = Level {
                     dz,
                     along_x: [up(0), up(1), up(2)],
                     along_y: if two_d {
@@ -883,7 +905,18 @@ impl Spectral {
                     } else {
                         [up(3), up(4), up(5)]
                     },
-                }
+                };
+                let grids = if two_d { 3 } else { 6 };
+                assert!(
+                    level
+                        .along_x
+                        .iter()
+                        .chain(&level.along_y)
+                        .take(grids)
+                        .all(|g| g.same_cells(&level.along_x[0])),
+                    "a level's grids share their cells"
+                );
+                level
             })
             .collect();
     }
