@@ -199,7 +199,7 @@ impl HeightField {
     /// Bilinear height at a world point, m.
     pub fn height(&self, x: f64, y: f64) -> f64 {
         let (u, v) = self.to_cell(x, y);
-        let (i, j) = (u.floor(), v.floor());
+        let (i, j) = (floor(u), floor(v));
         let (fu, fv) = (u - i, v - j);
         let [h00, h10, h01, h11] = self.corners(i as i64, j as i64);
         let a = h00 + (h10 - h00) * fu;
@@ -214,7 +214,7 @@ impl HeightField {
             (y - self.origin_y) / self.cell_y,
         );
         let (u, v) = self.to_cell(x, y);
-        let (i, j) = (u.floor(), v.floor());
+        let (i, j) = (floor(u), floor(v));
         let (fu, fv) = (u - i, v - j);
         let [h00, h10, h01, h11] = self.corners(i as i64, j as i64);
         let mut gx = ((h10 - h00) * (1.0 - fv) + (h11 - h01) * fv) / self.cell_x;
@@ -238,7 +238,7 @@ impl HeightField {
     /// Height of the triangulated surface, m.
     pub fn tri_height(&self, x: f64, y: f64) -> f64 {
         let (u, v) = self.to_cell(x, y);
-        let (i, j) = (u.floor(), v.floor());
+        let (i, j) = (floor(u), floor(v));
         let (fu, fv) = (u - i, v - j);
         let [h00, h10, h01, h11] = self.corners(i as i64, j as i64);
         if fu >= fv {
@@ -267,5 +267,50 @@ impl HeightField {
     pub(crate) fn cell_max(&self, i: i64, j: i64) -> f64 {
         let [a, b, c, d] = self.corners(i, j);
         a.max(b).max(c).max(d)
+    }
+}
+
+/// `f64::floor` for the coordinates [`HeightField::to_cell`] bounds (and
+/// any |u| < 2⁵²), the same value without the libm call that baseline
+/// x86-64 (no SSE4.1 `roundsd`) makes of it: the lookups are in every
+/// particle's step.
+#[inline(always)]
+fn floor(u: f64) -> f64 {
+    let t = u as i64 as f64;
+    if t > u {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The cast-based floor is `f64::floor` over the range the lookups use
+    /// and well beyond: integers, their neighbours within an ulp, halves,
+    /// negatives and a dense sweep.
+    #[test]
+    fn floor_is_the_floor() {
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            4503599627370495.0,
+            -4503599627370495.0,
+        ];
+        for k in -3000i64..3000 {
+            let x = k as f64;
+            // The neighbours one ulp either side (for x ≠ 0; for 0 the
+            // smallest positive numbers).
+            let bits = x.to_bits();
+            let (a, b) = (f64::from_bits(bits + 1), f64::from_bits(bits.max(1) - 1));
+            values.extend([x, a, b, x + 0.5, x * 0.37 + 1e-9, x * 1234.5678]);
+        }
+        for u in values {
+            assert_eq!(super::floor(u), u.floor(), "floor({u:e})");
+        }
     }
 }
