@@ -75,6 +75,13 @@ impl Column<'_> {
         (self.anchor.x + p.x as f64, self.anchor.y + p.y as f64)
     }
 
+    /// The ground's height at local `p`: [`Column::place`]'s `ground` alone.
+    #[inline]
+    pub fn ground_at(&self, p: Vec2) -> f32 {
+        let (x, y) = self.world(p);
+        self.ground.height(x, y) as f32
+    }
+
     /// Ground and top at local `p`.
     #[inline]
     pub fn place(&self, p: Vec2) -> Place {
@@ -173,8 +180,11 @@ impl Column<'_> {
     /// over the wind's, where the inflow's columns were 9 layers deep and
     /// the flat ground's 10) dragged a small region's air out faster than it
     /// came in, and the region lost 6% of it.
-    pub fn ring_flow(&self, p: Vec2, at: &Place, height: f32, wind: Vec3) -> Vec3 {
-        let v = self.flow(p, at, height, wind);
+    ///
+    /// `v` is the undisturbed flow there, [`Column::flow`], which the caller
+    /// has already.
+    #[inline]
+    pub fn ring_flow(&self, v: Vec3, p: Vec2, height: f32, wind: Vec3) -> Vec3 {
         let n = self.region.inward_normal(p - self.center);
         let u = Vec2::new(wind.x, wind.y);
         let into = u.dot(n);

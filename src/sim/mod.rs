@@ -11,7 +11,7 @@
 //! lattice spacings when the centre strays more than [`REBASE_DISTANCE_M`]
 //! from it.
 
-use crate::boundary::{Column, Ghosts, LayoutSpec, Region};
+use crate::boundary::{Column, Ghosts, LayoutSpec, Place, Region};
 use crate::config::Dim;
 use crate::sph::{Fluid, Params, Set};
 use crate::terrain::{ColumnTop, HeightField};
@@ -947,8 +947,22 @@ pub(crate) fn frozen_state(
     p: Vec2,
     agl: f32,
 ) -> FrozenState {
-    let at = column.place(p);
-    let depth = column.mass_depth(&at);
+    frozen_state_at(column, &column.place(p), dx, wind, set, p, agl)
+}
+
+/// [`frozen_state`] with the place `at` = `column.place(p)`, for a caller
+/// that has it already.
+#[inline]
+pub(crate) fn frozen_state_at(
+    column: &Column,
+    at: &Place,
+    dx: f32,
+    wind: Vec3,
+    set: Set,
+    p: Vec2,
+    agl: f32,
+) -> FrozenState {
+    let depth = column.mass_depth(at);
     let params = &column.params;
     let (z, height, mass_height) = if set == Set::Lid {
         let above = column.lid_height(agl, depth);
@@ -971,11 +985,11 @@ pub(crate) fn frozen_state(
     };
     // The pressure is the undisturbed flow's; the ring carries its lattice's
     // velocity ([`Column::ring_flow`]).
-    let undisturbed = column.flow(p, &at, height, wind);
+    let undisturbed = column.flow(p, at, height, wind);
     // The SPH set starts with the undisturbed flow, whose flux through each
     // column is the flat ground's.
     let vel = if set == Set::Ring {
-        column.ring_flow(p, &at, height, wind)
+        column.ring_flow(undisturbed, p, height, wind)
     } else {
         undisturbed
     };

@@ -5,7 +5,7 @@
 //! sorted arrays, and every reduction runs in fixed-size chunks summed in
 //! order: the result does not depend on the number of threads.
 
-use crate::boundary::{characteristic_pressure, ghost};
+use crate::boundary::{characteristic_pressure, ghost, Place};
 use crate::config::PressureKernel;
 use crate::sim::{Motion, Sim};
 use crate::sph::list::{ListWriter, Room, CHUNK as LIST_CHUNK};
@@ -294,7 +294,7 @@ pub(super) fn heights(sim: &mut Sim) {
         let x = pos[i];
         let p = Vec2::new(x.x, x.y);
         *z = match set[i] {
-            Set::Sph | Set::Lid => x.z - column.place(p).ground,
+            Set::Sph | Set::Lid => x.z - column.ground_at(p),
             Set::Ring | Set::Outflow => {
                 let at = column.place(p);
                 column.ring_height(agl[i], column.mass_depth(&at))
@@ -825,6 +825,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
             let moved = step * params.wind_factor(kinematic);
             let from = Vec2::new(x.x, x.y);
             let p = from + moved;
+            let at = column.place(p);
             if s == Set::Lid {
                 // Over the ring the lid continues the ring's lattice (on
                 // every side: a moving domain sweeps downwind ring columns
@@ -835,10 +836,8 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 // SPH air at the region's edge feels it.
                 let rel = p - c;
                 let layer = crate::sim::lid_layer(*agl, dx);
-                let lattice_at = |q: Vec2| {
-                    let at = column.place(q);
-                    layer + crate::sim::lid_offset(&column, &at, dx, capacity)
-                };
+                let lattice_on =
+                    |at: &Place| layer + crate::sim::lid_offset(&column, at, dx, capacity);
                 let shed = |agl: f32| {
                     let relax =
                         (-moved.length() / (crate::sim::LID_RELAXATION_SPACINGS * dx)).exp();
@@ -847,8 +846,8 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 *agl = if region.inside_at(rel, phase) {
                     shed(*agl)
                 } else if region.inside_by_margin(rel, phase, reach) {
-                    lattice_at(p)
-                } else if (*agl - lattice_at(from)).abs() < 1e-3 * dx {
+                    lattice_on(&at)
+                } else if (*agl - lattice_on(&column.place(from))).abs() < 1e-3 * dx {
                     // Near the region, with the boundary layer, a lid does
                     // not drop a layer where its column's lattice loses one:
                     // each layer crosses into the region on its own
@@ -856,7 +855,7 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                     // SPH air, and the lid would land on it. It sheds the
                     // offset instead. (Without the boundary layer the column
                     // and its lid cross together.)
-                    let next = lattice_at(p);
+                    let next = lattice_on(&at);
                     if !bl || next > *agl - 0.5 * dx {
                         next
                     } else {
@@ -866,12 +865,12 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                     shed(*agl)
                 };
             }
-            let st = crate::sim::frozen_state(&column, dx, wind, s, p, *agl);
+            let st = crate::sim::frozen_state_at(&column, &at, dx, wind, s, p, *agl);
             *x = Vec3::new(p.x, p.y, st.z);
             *v = if s == Set::Lid && !params.boundary_layer() {
                 // The lid keeps the velocity along the top that it has taken
                 // from the air under it (`slip_lid`); across it, the top's.
-                let g = column.place(p).top_gradient;
+                let g = at.top_gradient;
                 let n = Vec3::new(-g.x, -g.y, 1.0).normalize();
                 *v - n * v.dot(n) + n * st.vel.dot(n)
             } else {
