@@ -188,6 +188,16 @@ impl HeightField {
 
     #[inline]
     fn corners(&self, i: i64, j: i64) -> [f64; 4] {
+        let (cols, rows) = (self.cols as i64, self.rows as i64);
+        if (0..cols - 1).contains(&i) && (0..rows - 1).contains(&j) {
+            // Inside the grid no index clamps: two pairs side by side.
+            let k = j as usize * self.cols + i as usize;
+            let (near, far) = (
+                &self.heights[k..k + 2],
+                &self.heights[k + self.cols..k + self.cols + 2],
+            );
+            return [near[0], near[1], far[0], far[1]].map(f64::from);
+        }
         [
             self.corner(i, j),
             self.corner(i + 1, j),
