@@ -122,6 +122,18 @@ impl Fields {
     pub fn contains(self, other: Fields) -> bool {
         self.0 & other.0 == other.0
     }
+
+    /// An error naming the mask unless every bit is a known field.
+    fn check(self) -> Result<()> {
+        if Fields::ALL.contains(self) {
+            return Ok(());
+        }
+        Err(crate::error::Error::invalid(format!(
+            "fields is {:#x}; the known fields are {:#x}",
+            self.0,
+            Fields::ALL.0
+        )))
+    }
 }
 
 /// One fluid particle within the support of a sample point: its position
@@ -153,6 +165,7 @@ impl Domain {
     /// [`Domain::sample_batch`] computing only `fields` besides the wind
     /// ([`Domain::sample_fields`]).
     pub fn sample_batch_fields(&self, points: &[DVec3], fields: Fields) -> Result<Vec<Sample>> {
+        fields.check()?;
         for (i, p) in points.iter().enumerate() {
             for (k, v) in [p.x, p.y, p.z].into_iter().enumerate() {
                 if !v.is_finite() {
@@ -195,13 +208,7 @@ impl Domain {
         finite("position[0]", point.x)?;
         finite("position[1]", point.y)?;
         finite("position[2]", point.z)?;
-        if !Fields::ALL.contains(fields) {
-            return Err(crate::error::Error::invalid(format!(
-                "fields is {:#x}; the known fields are {:#x}",
-                fields.0,
-                Fields::ALL.0
-            )));
-        }
+        fields.check()?;
         let sim = self.sim()?;
         let y = if sim.two_d() { sim.anchor.y } else { point.y };
         let ground = sim.terrain.height(point.x, y);
@@ -924,6 +931,8 @@ mod tests {
             );
             let e = d.sample_fields(pts[0], Fields(4)).unwrap_err();
             assert!(e.message.contains("fields is 0x4"), "{}", e.message);
+            let e = d.sample_batch_fields(&[], Fields(8)).unwrap_err();
+            assert!(e.message.contains("fields is 0x8"), "{}", e.message);
         }
     }
 }
