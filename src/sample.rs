@@ -129,7 +129,7 @@ impl Fields {
             return Ok(());
         }
         Err(crate::error::Error::invalid(format!(
-            "fields is {:#x}; the known fields are {:#x}",
+            "fields is {:#x}; the known fields are GRADIENT | TURBULENCE ({:#x})",
             self.0,
             Fields::ALL.0
         )))
@@ -147,9 +147,9 @@ struct Near {
 
 thread_local! {
     /// The sample point's neighbours, gathered once from the grid and read
-    /// by every sum of the sample: one walk over the cells (whose misses
-    /// dominate a random sample) instead of three. Per thread, because
-    /// samples run concurrently on a shared domain.
+    /// by every sum of the sample: one walk over the cells instead of
+    /// three. Per thread, because samples run concurrently on a shared
+    /// domain.
     static NEAR: std::cell::RefCell<Vec<Near>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 

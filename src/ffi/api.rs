@@ -583,6 +583,13 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch(
     unsafe { wsph_domain_sample_wind_batch_fields(d, positions, count, WSPH_FIELDS_ALL, out) }
 }
 
+// The C masks are the Rust ones (the library checks the bits there).
+const _: () = assert!(
+    WSPH_FIELD_GRADIENT == Fields::GRADIENT.0
+        && WSPH_FIELD_TURBULENCE == Fields::TURBULENCE.0
+        && WSPH_FIELDS_ALL == Fields::ALL.0
+);
+
 /// `wsph_domain_sample_wind_batch` computing only `fields` (WSPH_FIELD_*,
 /// or-ed) besides the wind, density and source, which every sample has; the
 /// fields not asked for are written as 0. A caller that reads the wind
@@ -606,15 +613,6 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch_fields(
             return error::set(
                 WSPH_ERR_INVALID_ARGUMENT,
                 format!("count is {count}; at most {MAX_BATCH}"),
-            );
-        }
-        if fields & !WSPH_FIELDS_ALL != 0 {
-            return error::set(
-                WSPH_ERR_INVALID_ARGUMENT,
-                format!(
-                    "fields is {fields:#x}; the known bits are WSPH_FIELD_GRADIENT | \
-                     WSPH_FIELD_TURBULENCE ({WSPH_FIELDS_ALL:#x})"
-                ),
             );
         }
         // SAFETY: the caller provides 3·count doubles (count ≤ MAX_BATCH, no overflow).
