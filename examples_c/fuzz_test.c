@@ -160,6 +160,7 @@ int main(void) {
       if (CHANCE(12)) cfg.smoothing_ratio = PICK(ratios);
       if (CHANCE(12)) cfg.max_wind_mps = PICK(winds);
       if (CHANCE(16)) cfg.viscosity_alpha = PICK(anything);
+      if (CHANCE(16)) cfg.reynolds_number = PICK(anything);
       if (CHANCE(16)) cfg.cfl = PICK(anything);
       if (CHANCE(16)) cfg.rest_density_kgm3 = PICK(anything);
       if (CHANCE(16)) cfg.roughness_length_m = PICK(anything);

@@ -130,8 +130,9 @@ typedef struct WsphConfig {
   double smoothing_ratio;
   // Largest expected wind, m/s (default 30); sound speed = 10 × max(this, |wind|).
   double max_wind_mps;
-  // Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not used with
-  // WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
+  // WCSPH's dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not
+  // used by DFSPH (reynolds_number) nor with WSPH_FLAG_BOUNDARY_LAYER,
+  // whose eddy viscosity replaces it.
   double viscosity_alpha;
   // Rest density of air, kg/m³ (default 1.225).
   double rest_density_kgm3;
@@ -156,6 +157,11 @@ typedef struct WsphConfig {
   // WSPH_FLAG_BOUNDARY_LAYER: height above ground where the global wind
   // is the wind, m (default 10).
   double reference_height_m;
+  // DFSPH's viscosity: the Reynolds number U·Δ/ν at the particle
+  // spacing Δ, U the larger of max_wind_mps and the global wind (default
+  // 16). Not used by WCSPH (viscosity_alpha) nor with
+  // WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
+  double reynolds_number;
 } WsphConfig;
 
 // A named set of accuracy settings, for `wsph_config_preset`.

@@ -159,10 +159,11 @@ pub struct Config {
     /// speed is ten times the larger of this and the global wind, so that the
     /// Mach number stays at or below 0.1.
     pub max_wind_mps: f64,
-    /// Dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8 (default 0.2:
-    /// below ~0.1 a weakly damped mode of the bounded column grows from
-    /// rounding noise, see docs/physics.md). Not used with
-    /// [`Flags::BOUNDARY_LAYER`], whose eddy viscosity replaces it.
+    /// WCSPH's dimensionless viscosity; kinematic viscosity ν = α·c·Δ/8
+    /// (default 0.2: below ~0.1 a weakly damped mode of the bounded column
+    /// grows from rounding noise, see docs/physics.md). Not used by DFSPH
+    /// ([`Config::reynolds_number`]) nor with [`Flags::BOUNDARY_LAYER`],
+    /// whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
     /// Rest density of air, kg/m³ (default 1.225, ISA sea level).
     pub rest_density_kgm3: f64,
@@ -188,6 +189,16 @@ pub struct Config {
     /// Boundary layer: height above ground at which the global wind is the
     /// wind, m (default 10, where weather reports measure it).
     pub reference_height_m: f64,
+    /// DFSPH's viscosity: the Reynolds number U·Δ/ν at the particle spacing
+    /// Δ, U the scene's strongest wind (the larger of `max_wind_mps` and the
+    /// global wind), default 16. DFSPH has no sound speed whose stability
+    /// would ask for α ≥ 0.1 (Re ≤ 8), so its kinematic viscosity
+    /// ν = U·Δ/Re is set for the flow alone (docs/physics.md: the
+    /// hemisphere's top speed-up at 20 m reads 75% short at Re 4, what
+    /// α = 0.2 gives, and 64% at 16). Not used by WCSPH
+    /// ([`Config::viscosity_alpha`]) nor with [`Flags::BOUNDARY_LAYER`],
+    /// whose eddy viscosity replaces it.
+    pub reynolds_number: f64,
 }
 
 impl Default for Config {
@@ -216,6 +227,7 @@ impl Default for Config {
             max_density_error: 1.0e-3,
             roughness_length_m: 0.03,
             reference_height_m: 10.0,
+            reynolds_number: 16.0,
         }
     }
 }
@@ -384,6 +396,12 @@ impl Config {
         if err > 0.1 {
             return Err(Error::invalid(format!(
                 "max_density_error is {err}; it must be within (0, 0.1]"
+            )));
+        }
+        let re = positive("reynolds_number", self.reynolds_number)?;
+        if !(1.0..=1000.0).contains(&re) {
+            return Err(Error::invalid(format!(
+                "reynolds_number is {re}; it must be within [1, 1000]"
             )));
         }
         self.check_boundary_layer()?;

@@ -38,7 +38,8 @@ fn still_block() -> Domain {
 /// and the mean within 0.1%. The disturbed packing rearranges in bursts
 /// (the fastest particle at 0.1–0.24 m/s between 20 and 75 s, the mean
 /// speed up to 8 cm/s) before it settles; at 80–120 s the fastest falls
-/// from 7 to 3 mm/s.
+/// from 7 to 3 mm/s (at ν = 150 m²/s, WCSPH's α = 0.2; at the default
+/// Reynolds number, ν = 37.5 m²/s, it is at 6.3 mm/s after 124 substeps).
 #[test]
 fn a_disturbed_column_settles() {
     let mut d = still_block();

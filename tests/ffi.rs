@@ -152,6 +152,19 @@ fn create_checks_pointers_struct_size_and_fields() {
         WSPH_ERR_INVALID_ARGUMENT,
         "max_density_error is 0.5",
     );
+    for (re, text) in [
+        (0.5, "reynolds_number is 0.5"),
+        (f64::NAN, "reynolds_number is NaN"),
+        (2000.0, "reynolds_number is 2000"),
+    ] {
+        let mut bad = c;
+        bad.reynolds_number = re;
+        expect(
+            unsafe { wsph_domain_create(&bad, &mut out) },
+            WSPH_ERR_INVALID_ARGUMENT,
+            text,
+        );
+    }
     let mut bad = c;
     bad.dimensions = 4;
     expect(

@@ -93,6 +93,7 @@ fn c_config(c: &Config) -> WsphConfig {
         max_density_error: c.max_density_error,
         roughness_length_m: c.roughness_length_m,
         reference_height_m: c.reference_height_m,
+        reynolds_number: c.reynolds_number,
     }
 }
 
@@ -218,6 +219,7 @@ fn to_config(c: &WsphConfig) -> Result<Config, (WsphStatus, String)> {
         max_density_error: c.max_density_error,
         roughness_length_m: c.roughness_length_m,
         reference_height_m: c.reference_height_m,
+        reynolds_number: c.reynolds_number,
     })
 }
 

@@ -148,8 +148,9 @@ pub struct WsphConfig {
     pub smoothing_ratio: f64,
     /// Largest expected wind, m/s (default 30); sound speed = 10 × max(this, |wind|).
     pub max_wind_mps: f64,
-    /// Dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not used with
-    /// WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
+    /// WCSPH's dimensionless viscosity α; ν = α·c·Δ/8 (default 0.2). Not
+    /// used by DFSPH (reynolds_number) nor with WSPH_FLAG_BOUNDARY_LAYER,
+    /// whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
     /// Rest density of air, kg/m³ (default 1.225).
     pub rest_density_kgm3: f64,
@@ -174,6 +175,11 @@ pub struct WsphConfig {
     /// WSPH_FLAG_BOUNDARY_LAYER: height above ground where the global wind
     /// is the wind, m (default 10).
     pub reference_height_m: f64,
+    /// DFSPH's viscosity: the Reynolds number U·Δ/ν at the particle
+    /// spacing Δ, U the larger of max_wind_mps and the global wind (default
+    /// 16). Not used by WCSPH (viscosity_alpha) nor with
+    /// WSPH_FLAG_BOUNDARY_LAYER, whose eddy viscosity replaces it.
+    pub reynolds_number: f64,
 }
 
 /// The air at one point.

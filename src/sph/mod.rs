@@ -54,8 +54,9 @@ pub struct Params {
     pub c: f32,
     /// Tait stiffness B = ρ0 c² / γ.
     pub b: f32,
-    /// Artificial kinematic viscosity α·c·Δ/8, m²/s (0 when `VISCOSITY` is
-    /// off, and with the boundary layer, whose eddy viscosity replaces it).
+    /// Kinematic viscosity, m²/s: WCSPH's artificial α·c·Δ/8, DFSPH's
+    /// U·Δ/Re, U the larger of `max_wind_mps` and the wind (0 when `VISCOSITY` is off, and with the boundary layer,
+    /// whose eddy viscosity replaces it).
     pub nu: f32,
     /// Near pressure per near density, m²/s² (0 when the flag is off).
     pub near_k: f32,
@@ -80,6 +81,8 @@ pub struct Params {
     pub eddy_rate: f32,
     max_wind: f32,
     alpha: f32,
+    /// DFSPH's Reynolds number at the spacing (0 for WCSPH, which takes α).
+    reynolds: f32,
     /// Whether the viscosity is the boundary layer's eddy viscosity.
     eddy: bool,
     near_stiffness: f32,
@@ -126,8 +129,13 @@ impl Params {
             // viscosity: α's, tied to the artificial sound speed, would be
             // 7–40 times larger near the ground and flatten the profile
             // (docs/physics.md).
-            alpha: if viscous && !eddy {
+            alpha: if viscous && !eddy && cfg.solver == Solver::Wcsph {
                 cfg.viscosity_alpha as f32
+            } else {
+                0.0
+            },
+            reynolds: if viscous && !eddy && cfg.solver == Solver::Dfsph {
+                cfg.reynolds_number as f32
             } else {
                 0.0
             },
@@ -175,7 +183,11 @@ impl Params {
     pub fn set_wind_speed(&mut self, speed: f32) {
         self.c = SOUND_SPEED_PER_WIND * self.max_wind.max(speed);
         self.b = self.rho0 * self.c * self.c / GAMMA;
-        self.nu = self.alpha * self.c * self.dx / 8.0;
+        self.nu = if self.reynolds > 0.0 {
+            self.max_wind.max(speed) * self.dx / self.reynolds
+        } else {
+            self.alpha * self.c * self.dx / 8.0
+        };
         self.near_k = self.near_stiffness * self.c * self.c;
         if self.eddy {
             let u_star = KARMAN * speed * self.log_ref;
@@ -496,5 +508,30 @@ mod tests {
         assert!((bl.eddy_viscosity(10.0) - want).abs() < 1e-5 * want);
         let off = params(true, false);
         assert_eq!((off.nu, off.eddy_viscosity(10.0)), (0.0, 0.0));
+    }
+
+    /// DFSPH's viscosity is the Reynolds number at the spacing for the
+    /// scene's strongest wind, whatever α says; WCSPH's is α's, whatever
+    /// the Reynolds number says.
+    #[test]
+    fn dfsph_viscosity_is_its_reynolds_number_wcsph_alpha() {
+        let nu = |solver: Solver, max_wind: f64, wind: f32| {
+            let cfg = Config {
+                solver,
+                max_wind_mps: max_wind,
+                reynolds_number: 20.0,
+                viscosity_alpha: 0.3,
+                ..Config::default()
+            };
+            let mut p = Params::new(&cfg);
+            p.set_wind_speed(wind);
+            p.nu
+        };
+        assert_eq!(nu(Solver::Dfsph, 15.0, 12.0), 15.0 * 20.0 / 20.0);
+        assert_eq!(nu(Solver::Dfsph, 30.0, 12.0), 30.0 * 20.0 / 20.0);
+        assert_eq!(nu(Solver::Dfsph, 15.0, 0.0), 15.0 * 20.0 / 20.0);
+        assert_eq!(nu(Solver::Dfsph, 10.0, 25.0), 25.0 * 20.0 / 20.0);
+        assert_eq!(nu(Solver::Wcsph, 15.0, 12.0), 0.3 * 150.0 * 20.0 / 8.0);
+        assert_eq!(nu(Solver::Wcsph, 30.0, 12.0), 0.3 * 300.0 * 20.0 / 8.0);
     }
 }
