@@ -314,19 +314,28 @@ fn flag_costs() {
     }
 }
 
-/// `pine` in a developed flow, per preset (2 threads, WCSPH as the preset
-/// has it): 30 s of flow from the uniform wind, then the next 20 s timed.
+/// `pine` in a developed flow, per preset (2 threads, the preset's solver,
+/// and rows `fast-dfsph`, `balanced-dfsph` with DFSPH): 30 s of flow from
+/// the uniform wind, then the next 20 s timed.
 /// The substep's cost grows as the lattice disorders (docs/performance.md),
 /// so the first substeps' figures are too optimistic.
 #[allow(dead_code)] // as `main`
 fn developed(only: &[String]) {
     println!("| pine, developed flow | SPH particles | substeps/s of flow | substep | particle-steps/s | real-time factor | bytes/particle |");
     println!("|---|---|---|---|---|---|---|");
-    for (name, preset) in [("fast", Preset::Fast), ("balanced", Preset::Balanced)] {
+    for (name, preset, solver) in [
+        ("fast", Preset::Fast, None),
+        ("balanced", Preset::Balanced, None),
+        ("fast-dfsph", Preset::Fast, Some(Solver::Dfsph)),
+        ("balanced-dfsph", Preset::Balanced, Some(Solver::Dfsph)),
+    ] {
         if !only.is_empty() && !only.iter().any(|o| o == name) {
             continue;
         }
         let mut cfg = Config::preset(preset);
+        if let Some(s) = solver {
+            cfg.solver = s;
+        }
         cfg.half_extent_x_m = 750.0;
         cfg.half_extent_y_m = 750.0;
         cfg.threads = 2;
