@@ -241,20 +241,26 @@ impl Default for Config {
 ///
 /// | preset | spacing, smoothing ratio | hemisphere: top speed-up short by, profile RMS | `pine`: off `Accurate` by | cost, hemisphere / `pine` (wall s per simulated s) |
 /// |---|---|---|---|---|
-/// | `Fast` | 30 m, 2 | 75%, 10.0% | 3.6% of the wind | 0.15 / 0.59 |
-/// | `Balanced` (the defaults) | 20 m, 2 | 50%, 6.9% | 1.6% | 0.68 / 2.98 |
-/// | `Accurate` | 10 m, 2.5 | 21.5%, 3.6% | (the reference) | 17.3 / 74 |
+/// | `Fast` | 30 m, 2 | 87.5%, 11.8% | 5.1% of the wind | 0.17 / 0.82 |
+/// | `Balanced` (the defaults) | 20 m, 2 | 69.0%, 9.4% | 3.2% | 0.60 / 3.38 |
+/// | `Accurate` | 10 m, 2.5 | 21.5%, 3.6% (measured before the column's top) | (the reference) | 17.3 / 101 |
 ///
 /// Costs on 2 threads of a 2-core x86-64 machine. The smoothing ratio 2.5
-/// gained 4–5 points of the top's speed-up and under one of the profile at
-/// 30 and 20 m, for 1.6–1.7 times the cost: `Fast` and `Balanced` are held
-/// to their cost and keep 2. `Accurate`, where accuracy comes first, takes
-/// it: at 10 m it gained 6 points (27.7 → 21.5%) and brought every height
-/// from 0.2a to 2a within 5%, for 1.5 times the cost, where halving the
-/// spacing again would cost some 16 times. Not taken: DFSPH at 20 m, on the
-/// hemisphere as far off as `Fast` (74%) at 3 times its cost, but on `pine`
-/// within 1.8% of `Accurate` at 0.80 s per s, a quarter of `Balanced`'s
-/// cost: the choice where `pine`-like terrain must run in real time.
+/// gained 10.5 points of the top's speed-up and 1.3 of the profile at
+/// 20 m, none at 30 m, for 1.7 times the cost: `Fast` and `Balanced` are
+/// held to their cost and keep 2. `Accurate`, where accuracy comes first,
+/// takes it: at 10 m it gained 6 points (27.7 → 21.5%) and brought every
+/// height from 0.2a to 2a within 5%, for 1.5 times the cost, where halving
+/// the spacing again would cost some 16 times.
+///
+/// Not taken: DFSPH ([`Solver::Dfsph`]). At 20 m it is nearer on the
+/// hemisphere (64.0%, 8.0%) at a third of the cost (0.20 s per s), but on
+/// `pine` 6.9% off `Accurate` (30 m: 6.7%), its crest 17.46 m/s against
+/// `Accurate`'s 18.79 and `Balanced`'s 18.21, and it does not come nearer
+/// at the finer spacing. It runs `pine`'s developed flow 9.8 times as fast
+/// (real-time factor 1.49 against 0.15 at 20 m, 7.3 against 0.64 at 30 m):
+/// the choice where such terrain must run in real time and a crest some
+/// 1.3 m/s slower is acceptable.
 ///
 /// `Fast` goes no coarser: 30 m leaves 10 layers in the default 300 m
 /// column, and fewer let thin columns develop density disturbances (see

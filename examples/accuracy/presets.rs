@@ -51,6 +51,7 @@ fn runs() -> Vec<Run> {
     vec![
         run(Hemisphere, "Fast", Fast, None, None),
         run(Hemisphere, "Fast, h/Δ 2.5", Fast, Some(2.5), None),
+        run(Hemisphere, "Fast, DFSPH", Fast, None, Some(Solver::Dfsph)),
         run(Hemisphere, "Balanced", Balanced, None, None),
         run(Hemisphere, "Balanced, h/Δ 2.5", Balanced, Some(2.5), None),
         run(
@@ -65,6 +66,7 @@ fn runs() -> Vec<Run> {
         run(Pine, REFERENCE, Accurate, None, None),
         run(Pine, "Accurate, h/Δ 2", Accurate, Some(2.0), None),
         run(Pine, "Fast", Fast, None, None),
+        run(Pine, "Fast, DFSPH", Fast, None, Some(Solver::Dfsph)),
         run(Pine, "Balanced", Balanced, None, None),
         run(Pine, "Balanced, DFSPH", Balanced, None, Some(Solver::Dfsph)),
     ]
@@ -298,9 +300,10 @@ pub fn report(path: &str, machine: &str) {
     md += "`wsph_config_preset` / `Config::preset` on two 3D scenes. Each run takes the \
            preset and sets only what the scene needs: its extent and column, and \
            `max_wind_mps` (the scene's strongest wind, as a user would; it sets WCSPH's \
-           sound speed). Rows with an override in their label (a smoothing ratio, a solver) \
-           are the candidates measured to choose the presets. Cost: wall seconds per \
-           simulated second, ";
+           sound speed and DFSPH's viscosity). Rows with an override in their label (a \
+           smoothing ratio, a solver) are the candidates measured to choose the presets; \
+           a label that names a commit is a row measured on that commit's code, not \
+           re-run. Cost: wall seconds per simulated second, ";
     md += machine;
     md += ". Made by `cargo run --release --example accuracy -- presets > docs/preset-runs.tsv` \
            and `cargo run --release --example accuracy -- presets-report docs/preset-runs.tsv`.\n\n";
