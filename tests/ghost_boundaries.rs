@@ -363,6 +363,8 @@ fn near_wall_speed(solver: Solver, wall: Wall) -> f64 {
     cfg.flags = Flags::DEFAULT.with(Flags::WIND_DRIVE, false);
     cfg.wall = wall;
     cfg.solver = solver;
+    // DFSPH at the viscosity the test's Stokes figure is for: ν = UΔ/Re.
+    cfg.reynolds_number = 4.0;
     let mut d = Domain::new(cfg).unwrap();
     d.load_heightmap(flat()).unwrap();
     d.set_center(0.0, 0.0).unwrap();
@@ -383,7 +385,8 @@ fn near_wall_speed(solver: Solver, wall: Wall) -> f64 {
 
 /// Free slip keeps the wind at the wall; no slip slows it. Stokes' first
 /// problem predicts u/U = erf(z / 2√(νt)) ≈ 0.18 at z = 5 m after 20 s with
-/// this viscosity (ν = α·c·Δ/8 = 25 m²/s): the test asks for less than half
+/// this viscosity (ν = α·c·Δ/8 = 25 m²/s; DFSPH's U·Δ/Re at Re 4, its
+/// default 16 giving 6.25): the test asks for less than half
 /// the wind speed, leaving room for the discrete wall, and more than 95% with
 /// free slip.
 #[test]

@@ -32,8 +32,11 @@ const LID_SLIP_S: f64 = 10.0;
 /// altitude) may hold the ground's few layers alone, or none of them (it
 /// then holds no room), and what it holds shifts as the flow moves
 /// particles between chunks: more than twice the entries leave room for that.
+/// The first room is 12 entries per particle: at 8, a chunk of DFSPH's flow
+/// over tests/no_alloc.rs's hills (Reynolds number 16) crept past half of it
+/// (5336 entries) 15 s into the flow and grew after the warm-up.
 const GHOST_ROOM: Room = Room {
-    first: 8,
+    first: 12,
     grow_at: 0.5,
     grow_to: 2.5,
     lazy: true,
