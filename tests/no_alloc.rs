@@ -1,7 +1,13 @@
 //! No heap allocation in the substep after warm-up, for each solver: a
-//! counting global allocator sees none over 30 substeps of wind over hills (with set changes,
-//! wrapping, the ghosts' interpolation and the neighbour lists, which every substep
-//! rebuilds), once the arrays and the lists have grown.
+//! counting global allocator sees none on the pool's threads, where the
+//! substep runs, over 200 substeps of wind over hills (with set changes,
+//! wrapping, the ghosts' interpolation and the neighbour lists, which every
+//! substep rebuilds), once the arrays and the lists have grown.
+//!
+//! The calling thread hands each substep to the pool (`ThreadPool::install`),
+//! whose queue for jobs from outside (crossbeam's `Injector`) takes a new
+//! block of 63 slots (about 1.5 KB) every 63 hand-offs: at most one
+//! allocation per 63 substeps there, and nothing else.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -10,23 +16,35 @@ use windsph::{Config, Domain, HeightField, Solver};
 
 struct Counting;
 static ARMED: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-static BYTES: AtomicUsize = AtomicUsize::new(0);
+/// On the pool's threads: the substep's own work.
+static POOL: AtomicUsize = AtomicUsize::new(0);
+static POOL_BYTES: AtomicUsize = AtomicUsize::new(0);
+/// On the calling thread.
+static CALLER: AtomicUsize = AtomicUsize::new(0);
+static CALLER_LARGEST: AtomicUsize = AtomicUsize::new(0);
+
+fn count(size: usize) {
+    if !ARMED.load(Ordering::Relaxed) {
+        return;
+    }
+    // A thread-local read: it allocates nothing.
+    if rayon::current_thread_index().is_some() {
+        POOL.fetch_add(1, Ordering::Relaxed);
+        POOL_BYTES.fetch_add(size, Ordering::Relaxed);
+    } else {
+        CALLER.fetch_add(1, Ordering::Relaxed);
+        CALLER_LARGEST.fetch_max(size, Ordering::Relaxed);
+    }
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(layout.size(), Ordering::Relaxed);
-        }
+        count(layout.size());
         // SAFETY: forwarded unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if ARMED.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(new_size, Ordering::Relaxed);
-        }
+        count(new_size);
         // SAFETY: forwarded unchanged.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -39,11 +57,19 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOC: Counting = Counting;
 
+/// Substeps counted, enough to span three of the pool queue's blocks.
+const ARMED_SUBSTEPS: usize = 200;
+/// The pool's queue: one block per this many hand-offs.
+const QUEUE_BLOCK_SLOTS: usize = 63;
+/// A block's bytes (63 slots of a 16-byte job and an 8-byte state, and a link), rounded up.
+const QUEUE_BLOCK_BYTES: usize = 2048;
+
 #[test]
 fn no_heap_allocation_in_the_substep_after_warm_up() {
     for solver in [Solver::Wcsph, Solver::Dfsph] {
-        ALLOCATIONS.store(0, Ordering::SeqCst);
-        BYTES.store(0, Ordering::SeqCst);
+        for counter in [&POOL, &POOL_BYTES, &CALLER, &CALLER_LARGEST] {
+            counter.store(0, Ordering::SeqCst);
+        }
         let mut cfg = Config::default();
         cfg.half_extent_x_m = 200.0;
         cfg.half_extent_y_m = 200.0;
@@ -61,17 +87,28 @@ fn no_heap_allocation_in_the_substep_after_warm_up() {
             d.substep(1.0).unwrap();
         }
         ARMED.store(true, Ordering::SeqCst);
-        for _ in 0..30 {
+        for _ in 0..ARMED_SUBSTEPS {
             d.substep(1.0).unwrap();
         }
         ARMED.store(false, Ordering::SeqCst);
         let (n, bytes) = (
-            ALLOCATIONS.load(Ordering::SeqCst),
-            BYTES.load(Ordering::SeqCst),
+            POOL.load(Ordering::SeqCst),
+            POOL_BYTES.load(Ordering::SeqCst),
         );
         assert_eq!(
             n, 0,
-            "{solver:?}: {n} allocations ({bytes} bytes) in 30 substeps after warm-up"
+            "{solver:?}: {n} allocations ({bytes} bytes) on the pool's threads in {ARMED_SUBSTEPS} substeps after warm-up"
         );
+        let (n, largest) = (
+            CALLER.load(Ordering::SeqCst),
+            CALLER_LARGEST.load(Ordering::SeqCst),
+        );
+        let blocks = ARMED_SUBSTEPS.div_ceil(QUEUE_BLOCK_SLOTS);
+        assert!(
+            n <= blocks && largest <= QUEUE_BLOCK_BYTES,
+            "{solver:?}: {n} allocations (the largest {largest} bytes) on the calling thread in \
+             {ARMED_SUBSTEPS} substeps; the pool's queue takes at most {blocks} blocks of at most {QUEUE_BLOCK_BYTES} bytes"
+        );
+        eprintln!("{solver:?}: calling thread {n} allocations, largest {largest} bytes");
     }
 }

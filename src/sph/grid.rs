@@ -112,6 +112,16 @@ impl CellGrid {
                 }
             });
 
+        if self.counts.capacity() < ncell + 2 {
+            // The cloud's box wanders after the first build (in no_alloc's
+            // scene it widened by half a cell 175 substeps in; under a moving
+            // domain the ground changes): room for a cell more on every side,
+            // so that a substep after warm-up need not grow these.
+            let across_y = if self.two_d { 1 } else { self.n[1] + 2 };
+            let room = ((self.n[0] + 2) * across_y * (self.n[2] + 2)).max(ncell) + 2;
+            self.counts.reserve_exact(room - self.counts.len());
+            self.start.reserve_exact(room - self.start.len());
+        }
         self.counts.clear();
         self.counts.resize(ncell + 2, 0);
         for &k in &keys {
