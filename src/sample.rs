@@ -16,9 +16,9 @@
 //! to the ground lies up to a spacing above the point (over a semicircle at
 //! a/10 it read an exact potential flow 5–6% short at the surface, the fit
 //! 1.4–2.0%). Where the neighbours do not span the space (the correction
-//! matrix's determinant below [`MIN_CORRECTION_DET`]) the sample is the
-//! Shepard mean, blended in over the next [`MIN_CORRECTION_DET`] so that
-//! the wind has no step there.
+//! matrix's determinant below 0.05, `MIN_CORRECTION_DET`) the sample is
+//! the Shepard mean, blended in over the next 0.05 so that the wind has no
+//! step there.
 //!
 //! With the boundary layer, a point below the lowest particle layer
 //! ([`WALL_LEVEL_SPACINGS`] spacings above the ground) reads the wind at
