@@ -9,11 +9,12 @@
 //!     cargo run --release --example bench -- quick pine   # scenes whose name has "pine"
 //!     cargo run --release --example bench -- flags   # each optional flag's cost per substep
 //!     cargo run --release --example bench -- developed [fast|balanced]   # pine's developed flow
+//!     cargo run --release --example bench -- skin [fast|balanced]   # how long a list with a skin would serve
 
 use std::time::Instant;
 use windsph::ffi::*;
 use windsph::glam::Vec3;
-use windsph::{Config, Domain, Flags, HeightField, Preset, Solver};
+use windsph::{Config, Domain, Flags, HeightField, Preset, Set, Solver};
 
 const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
 
@@ -367,10 +368,156 @@ fn developed(only: &[String]) {
     }
 }
 
+/// For a Verlet skin s (lists of the neighbours within h + s, kept until
+/// some particle has moved s/2 since the build): on `pine`'s developed flow
+/// (as [`developed`]), how many substeps a list would serve. Particles are
+/// followed by their identity. A *jump* is a fluid particle that was not
+/// fluid a substep before (taken from the pool) or moved more than Δ/8 in
+/// one substep (the flow moves a particle less than Δ/50) (a wrap, a lid layer re-placed): no skin covers it, so a
+/// list must be rebuilt, or patched, where one happens. A set change in
+/// place (SPH to ring, lid or outflow and back) leaves a list valid if the
+/// passes read the set.
+#[allow(dead_code)] // as `main`
+fn skin(only: &[String]) {
+    const SKINS: [f32; 4] = [0.05, 0.1, 0.2, 0.3];
+    const SUBSTEPS: usize = 400;
+    let sets = [Set::Sph, Set::Ring, Set::Lid, Set::Outflow];
+    let fluid = |s: Set| sets.contains(&s);
+    // Positions and sets by identity.
+    let snapshot = |d: &Domain| {
+        let p = d.particles().unwrap();
+        let n = p.id.iter().map(|&i| i as usize + 1).max().unwrap_or(0);
+        let (mut pos, mut set) = (vec![Vec3::NAN; n], vec![Set::Parked; n]);
+        for k in 0..p.pos.len() {
+            pos[p.id[k] as usize] = p.pos[k];
+            set[p.id[k] as usize] = p.set[k];
+        }
+        (pos, set)
+    };
+    println!("| pine, developed flow | skin / h | entries / entries at h | substeps per build: displacement alone | displacement or a jump |");
+    println!("|---|---|---|---|---|");
+    for (name, preset) in [("fast", Preset::Fast), ("balanced", Preset::Balanced)] {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        let mut cfg = Config::preset(preset);
+        cfg.half_extent_x_m = 750.0;
+        cfg.half_extent_y_m = 750.0;
+        cfg.threads = 2;
+        let h = cfg.support_radius() as f32;
+        let jump = cfg.particle_spacing_m as f32 / 8.0;
+        let mut d = Domain::new(cfg).unwrap();
+        pine(&mut d);
+        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+        let mut flow = 0.0;
+        while flow < 30.0 {
+            flow += d.substep(1.0).unwrap();
+        }
+        // Entries: every 8th SPH particle's fluid neighbours, by brute force.
+        let entries = {
+            let p = d.particles().unwrap();
+            let others: Vec<Vec3> = (0..p.pos.len())
+                .filter(|&k| fluid(p.set[k]))
+                .map(|k| p.pos[k])
+                .collect();
+            let mut counts = [0usize; SKINS.len() + 1];
+            for k in (0..p.pos.len())
+                .filter(|&k| p.set[k] == Set::Sph)
+                .step_by(8)
+            {
+                for o in &others {
+                    let r = p.pos[k].distance(*o);
+                    if r < h {
+                        counts[0] += 1;
+                    }
+                    for (c, s) in counts[1..].iter_mut().zip(SKINS) {
+                        if r < h * (1.0 + s) {
+                            *c += 1;
+                        }
+                    }
+                }
+            }
+            counts.map(|c| c as f64 / counts[0] as f64)
+        };
+        let mut previous = snapshot(&d);
+        // Per skin: the positions at the build, its substep, and the builds by each rule.
+        let mut built = vec![(previous.0.clone(), 0usize); SKINS.len()];
+        let mut jump_built = vec![previous.0.clone(); SKINS.len()];
+        let (mut builds, mut jump_builds) = ([1usize; SKINS.len()], [1usize; SKINS.len()]);
+        let mut last_jump = vec![usize::MAX; previous.0.len()];
+        let (mut jumps, mut jump_substeps, mut in_place) = (0usize, 0usize, 0usize);
+        let mut largest = [0.0f32; 4];
+        for step in 1..=SUBSTEPS {
+            d.substep(1.0).unwrap();
+            let now = snapshot(&d);
+            last_jump.resize(now.0.len(), usize::MAX);
+            let mut jumped = false;
+            for i in 0..now.0.len().min(previous.0.len()) {
+                let (was, is) = (previous.1[i], now.1[i]);
+                if !fluid(is) {
+                    continue;
+                }
+                let moved = now.0[i].distance(previous.0[i]);
+                if !fluid(was) || moved > jump {
+                    jumps += 1;
+                    jumped = true;
+                    last_jump[i] = step;
+                    continue;
+                }
+                if was != is {
+                    in_place += 1;
+                }
+                let k = sets.iter().position(|&s| s == is).unwrap();
+                largest[k] = largest[k].max(moved);
+            }
+            jump_substeps += jumped as usize;
+            let moved_since = |at: &[Vec3], since: usize| {
+                (0..now.0.len().min(at.len()))
+                    .filter(|&i| {
+                        fluid(now.1[i]) && (last_jump[i] == usize::MAX || last_jump[i] <= since)
+                    })
+                    .map(|i| now.0[i].distance(at[i]))
+                    .fold(0.0f32, f32::max)
+            };
+            for (k, s) in SKINS.iter().enumerate() {
+                if moved_since(&built[k].0, built[k].1) > 0.5 * s * h {
+                    built[k] = (now.0.clone(), step);
+                    builds[k] += 1;
+                }
+                if jumped || moved_since(&jump_built[k], step) > 0.5 * s * h {
+                    jump_built[k] = now.0.clone();
+                    jump_builds[k] += 1;
+                }
+            }
+            previous = now;
+        }
+        println!(
+            "| {name}: per substep, {:.1} jumps ({:.0}% of substeps have one), {:.1} set changes in place; the largest other move, m: SPH {:.2}, ring {:.2}, lid {:.2}, outflow {:.2} | | | | |",
+            jumps as f64 / SUBSTEPS as f64,
+            100.0 * jump_substeps as f64 / SUBSTEPS as f64,
+            in_place as f64 / SUBSTEPS as f64,
+            largest[0], largest[1], largest[2], largest[3]
+        );
+        for (k, s) in SKINS.iter().enumerate() {
+            println!(
+                "| {name} | {s:.2} | {:.2} | {:.1} | {:.1} |",
+                entries[k + 1],
+                SUBSTEPS as f64 / builds[k] as f64,
+                SUBSTEPS as f64 / jump_builds[k] as f64,
+            );
+        }
+    }
+}
+
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     if std::env::args().any(|a| a == "flags") {
         flag_costs();
+        return;
+    }
+    if std::env::args().any(|a| a == "skin") {
+        let only: Vec<String> = std::env::args().skip(2).collect();
+        skin(&only);
         return;
     }
     if std::env::args().any(|a| a == "developed") {

@@ -25,6 +25,7 @@
 //!   wind; the lid's carry the flow above the top, and a sample outside
 //!   the footprint or above the lid reads it, so that the wind has no
 //!   edge there.
+//!
 //! Its pressure perturbation is Bernoulli's, linearised:
 //! p' = −ρ0 U_z·(v_h − U_z), U_z = U·f(z).
 
