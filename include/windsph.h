@@ -134,7 +134,7 @@ typedef struct WsphConfig {
   // used by DFSPH (reynolds_number) nor with WSPH_FLAG_BOUNDARY_LAYER,
   // whose eddy viscosity replaces it.
   double viscosity_alpha;
-  // Rest density of air, kg/m³ (default 1.225).
+  // Rest density of air, kg/m³ (default 1.225), within [0.001, 1e4].
   double rest_density_kgm3;
   // Courant number of the time step (default 0.25).
   double cfl;

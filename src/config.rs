@@ -165,7 +165,8 @@ pub struct Config {
     /// ([`Config::reynolds_number`]) nor with [`Flags::BOUNDARY_LAYER`],
     /// whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
-    /// Rest density of air, kg/m³ (default 1.225, ISA sea level).
+    /// Rest density of air, kg/m³ (default 1.225, ISA sea level), within
+    /// [0.001, 1e4].
     pub rest_density_kgm3: f64,
     /// Courant number of the time step, against the particle spacing (default 0.25).
     pub cfl: f64,
@@ -369,9 +370,13 @@ impl Config {
             )));
         }
         let rho0 = positive("rest_density_kgm3", self.rest_density_kgm3)?;
-        if rho0 > 1.0e4 {
+        // Air is thinner than 1e-3 kg/m³ only 48 km up. Below ~1e-20 the
+        // single-precision state underflows (the C fuzz driver found
+        // 1e-300, which converts to 0, and 1e-30: a non-finite state in the
+        // first substep).
+        if !(1.0e-3..=1.0e4).contains(&rho0) {
             return Err(Error::invalid(format!(
-                "rest_density_kgm3 is {rho0:?}; it must be within (0, 1e4] kg/m³"
+                "rest_density_kgm3 is {rho0:?}; it must be within [0.001, 1e4] kg/m³"
             )));
         }
         let cfl = positive("cfl", self.cfl)?;

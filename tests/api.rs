@@ -41,6 +41,15 @@ fn invalid_configuration_names_field_and_value() {
             Box::new(|c| c.rest_density_kgm3 = 1e300),
             "rest_density_kgm3 is 1e300",
         ),
+        // Positive as a double, 0 or all but 0 in single precision.
+        (
+            Box::new(|c| c.rest_density_kgm3 = 1e-300),
+            "rest_density_kgm3 is 1e-300",
+        ),
+        (
+            Box::new(|c| c.rest_density_kgm3 = 1e-30),
+            "rest_density_kgm3 is 1e-30",
+        ),
         (
             Box::new(|c| c.wind_relaxation_s = 1e300),
             "wind_relaxation_s is 1e300",

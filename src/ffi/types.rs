@@ -152,7 +152,7 @@ pub struct WsphConfig {
     /// used by DFSPH (reynolds_number) nor with WSPH_FLAG_BOUNDARY_LAYER,
     /// whose eddy viscosity replaces it.
     pub viscosity_alpha: f64,
-    /// Rest density of air, kg/m³ (default 1.225).
+    /// Rest density of air, kg/m³ (default 1.225), within [0.001, 1e4].
     pub rest_density_kgm3: f64,
     /// Courant number of the time step (default 0.25).
     pub cfl: f64,
