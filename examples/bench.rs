@@ -315,6 +315,23 @@ fn flag_costs() {
     }
 }
 
+/// `pine` as the developed-flow rows run it: 750 m half extents, 2 threads,
+/// 12 m/s from the west, after 30 s of flow from the uniform wind.
+#[allow(dead_code)] // as `main`
+fn developed_pine(mut cfg: Config) -> Domain {
+    cfg.half_extent_x_m = 750.0;
+    cfg.half_extent_y_m = 750.0;
+    cfg.threads = 2;
+    let mut d = Domain::new(cfg).unwrap();
+    pine(&mut d);
+    d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+    let mut flow = 0.0;
+    while flow < 30.0 {
+        flow += d.substep(1.0).unwrap();
+    }
+    d
+}
+
 /// `pine` in a developed flow, per preset (2 threads, the preset's solver,
 /// and rows `fast-dfsph`, `balanced-dfsph` with DFSPH): 30 s of flow from
 /// the uniform wind, then the next 20 s timed.
@@ -337,16 +354,7 @@ fn developed(only: &[String]) {
         if let Some(s) = solver {
             cfg.solver = s;
         }
-        cfg.half_extent_x_m = 750.0;
-        cfg.half_extent_y_m = 750.0;
-        cfg.threads = 2;
-        let mut d = Domain::new(cfg).unwrap();
-        pine(&mut d);
-        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
-        let mut flow = 0.0;
-        while flow < 30.0 {
-            flow += d.substep(1.0).unwrap();
-        }
+        let mut d = developed_pine(cfg);
         let (t, mut timed, mut steps, mut particle_steps) = (Instant::now(), 0.0, 0, 0.0);
         while timed < 20.0 {
             timed += d.substep(1.0).unwrap();
@@ -400,19 +408,9 @@ fn skin(only: &[String]) {
         if !only.is_empty() && !only.iter().any(|o| o == name) {
             continue;
         }
-        let mut cfg = Config::preset(preset);
-        cfg.half_extent_x_m = 750.0;
-        cfg.half_extent_y_m = 750.0;
-        cfg.threads = 2;
-        let h = cfg.support_radius() as f32;
-        let jump = cfg.particle_spacing_m as f32 / 8.0;
-        let mut d = Domain::new(cfg).unwrap();
-        pine(&mut d);
-        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
-        let mut flow = 0.0;
-        while flow < 30.0 {
-            flow += d.substep(1.0).unwrap();
-        }
+        let mut d = developed_pine(Config::preset(preset));
+        let h = d.config().support_radius() as f32;
+        let jump = d.config().particle_spacing_m as f32 / 8.0;
         // Entries: every 8th SPH particle's fluid neighbours, by brute force.
         let entries = {
             let p = d.particles().unwrap();
@@ -484,6 +482,7 @@ fn skin(only: &[String]) {
                     built[k] = (now.0.clone(), step);
                     builds[k] += 1;
                 }
+                // Rebuilt at every jump: no particle has jumped since its build.
                 if jumped || moved_since(&jump_built[k], step) > 0.5 * s * h {
                     jump_built[k] = now.0.clone();
                     jump_builds[k] += 1;
