@@ -2,7 +2,8 @@
 //! wide, built by counting sort, O(N). After [`CellGrid::build`] the caller
 //! reorders its particle arrays by the returned permutation, so that the
 //! particles of each cell are contiguous and a neighbour query scans one
-//! contiguous index range per row of five cells (25 ranges in 3D, 5 in 2D).
+//! contiguous index range per row of five cells (25 ranges in 3D, 5 in 2D);
+//! a query for less than a cell scans rows of three (9 in 3D).
 //! Half-radius cells scan 125 cell volumes of (h/2)³ instead of 27 of h³:
 //! 42% fewer candidates for the same neighbours.
 //!
@@ -191,13 +192,25 @@ impl CellGrid {
     /// the cells within reach of the cell of `p` (together a superset of the
     /// neighbours closer than the radius).
     #[inline(always)]
-    pub fn for_each_range(&self, p: Vec3, mut f: impl FnMut(std::ops::Range<usize>)) {
+    pub fn for_each_range(&self, p: Vec3, f: impl FnMut(std::ops::Range<usize>)) {
+        self.for_each_range_within(p, REACH, f);
+    }
+
+    /// [`CellGrid::for_each_range`] over the cells within `reach` cells of
+    /// the cell of `p`, in the same order.
+    #[inline(always)]
+    fn for_each_range_within(
+        &self,
+        p: Vec3,
+        reach: usize,
+        mut f: impl FnMut(std::ops::Range<usize>),
+    ) {
         if self.start.is_empty() {
             return;
         }
         let c = self.cell_of(p);
-        let lo = |c: usize| c.saturating_sub(REACH);
-        let hi = |c: usize, n: usize| (c + REACH).min(n - 1);
+        let lo = |c: usize| c.saturating_sub(reach);
+        let hi = |c: usize, n: usize| (c + reach).min(n - 1);
         let (x0, x1) = (lo(c[0]), hi(c[0], self.n[0]));
         let (y0, y1) = (lo(c[1]), hi(c[1], self.n[1]));
         let (z0, z1) = (lo(c[2]), hi(c[2], self.n[2]));
@@ -212,6 +225,20 @@ impl CellGrid {
         }
     }
 
+    /// Cells a query of radius √`radius2` must reach: two points closer than
+    /// r lie at most ⌊r/cell⌋ + 1 cells apart along each axis. A query for
+    /// less than the grid's radius (the set exchange's spacing-sized ones)
+    /// scans 27 cells instead of 125.
+    #[inline(always)]
+    fn reach_of(&self, radius2: f32) -> usize {
+        let cells = radius2.sqrt() * self.inv_cell;
+        if cells < REACH as f32 - 1.0 {
+            cells as usize + 1
+        } else {
+            REACH
+        }
+    }
+
     /// Whether `xi` lies farther than the radius from the particles' bounding
     /// box: it has no neighbours (and would scan the clamped edge cells for
     /// nothing).
@@ -221,7 +248,14 @@ impl CellGrid {
         gap.length_squared() >= radius2
     }
 
-    /// Calls `f(j, xi − xj, r²)` for every sorted particle j with |xi − xj| < radius.
+    /// Calls `f(j, xi − xj, r²)` for every sorted particle j with |xi − xj| < radius,
+    /// in the order of the rows and of the particles in each row.
+    ///
+    /// The candidates are tested without a branch: each one's index is
+    /// written and the count of hits advanced by the test, and `f` is called
+    /// for the hits afterwards. In a developed flow whether a candidate lies
+    /// within the radius is as good as random, and a branch on it is
+    /// mispredicted about as often as it is not.
     #[inline(always)]
     pub fn for_each_neighbour(
         &self,
@@ -233,18 +267,36 @@ impl CellGrid {
         if self.beyond(xi, radius2) {
             return;
         }
-        self.for_each_range(xi, |range| {
+        let mut hits = [0u32; HITS];
+        let mut n = 0;
+        let mut call = |hits: &[u32]| {
+            for &j in hits {
+                let j = j as usize;
+                let rij = xi - pos[j];
+                f(j, rij, rij.length_squared());
+            }
+        };
+        self.for_each_range_within(xi, self.reach_of(radius2), |range| {
             let start = range.start;
             for (k, pj) in pos[range].iter().enumerate() {
-                let rij = xi - *pj;
-                let r2 = rij.length_squared();
-                if r2 < radius2 {
-                    f(start + k, rij, r2);
+                if n == HITS {
+                    call(&hits);
+                    n = 0;
                 }
+                let r2 = (xi - *pj).length_squared();
+                // n < HITS here: the mask only spares a bounds check.
+                hits[n % HITS] = (start + k) as u32;
+                n += usize::from(r2 < radius2);
             }
         });
+        call(&hits[..n]);
     }
 }
+
+/// Hits a neighbour query holds before it calls back: more than the
+/// neighbours of a particle in a developed flow (30–60), so that most
+/// queries call back once.
+const HITS: usize = 64;
 
 /// Reorders `data` so that data\[k\] = old\[perm\[k\]\], using `scratch` (no
 /// allocation once the scratch buffer has grown to size).
@@ -258,4 +310,65 @@ pub fn permute<T: Copy + Send + Sync>(data: &mut Vec<T>, perm: &[u32], scratch: 
         .zip(perm.par_iter())
         .for_each(|(s, &i)| *s = src[i as usize]);
     std::mem::swap(data, scratch);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A query calls back every particle within the radius and no other, in
+    /// the order of the rows and of the particles in each row (the order
+    /// every sum over the neighbours is made in, so that the sums do not
+    /// depend on how the scan tests its candidates), also where it holds
+    /// more hits than its buffer (a cluster far denser than any flow) and for
+    /// a radius less than the grid's.
+    #[test]
+    fn a_query_finds_every_neighbour_in_the_rows_order() {
+        let mut s = 7u32;
+        let mut rand = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        let mut pos: Vec<Vec3> = (0..4000)
+            .map(|_| Vec3::new(rand(), rand(), rand()) * 10.0)
+            .collect();
+        let centre = Vec3::splat(5.0);
+        for _ in 0..300 {
+            pos.push(centre + (Vec3::new(rand(), rand(), rand()) - 0.5) * 0.4);
+        }
+        let (radius, mut perm) = (1.0f32, Vec::new());
+        let mut grid = CellGrid::default();
+        grid.build(&pos, radius, false, &mut perm);
+        let pos: Vec<Vec3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        let mut queries: Vec<Vec3> = pos.iter().step_by(7).copied().collect();
+        queries.extend([centre, Vec3::new(10.5, 5.0, 5.0), Vec3::splat(-3.0)]);
+        let mut most = 0;
+        // The grid's radius, and less (fewer cells scanned).
+        for (xi, r2) in queries
+            .iter()
+            .flat_map(|&xi| [(xi, radius * radius), (xi, 0.09), (xi, 0.36)])
+        {
+            let mut got = Vec::new();
+            grid.for_each_neighbour(&pos, xi, r2, |j, rij, d2| got.push((j, rij, d2)));
+            let mut rows = Vec::new();
+            grid.for_each_range(xi, |range| {
+                for j in range {
+                    let rij = xi - pos[j];
+                    if rij.length_squared() < r2 {
+                        rows.push((j, rij, rij.length_squared()));
+                    }
+                }
+            });
+            assert_eq!(got, rows, "at {xi}");
+            let mut all: Vec<usize> = (0..pos.len())
+                .filter(|&j| (xi - pos[j]).length_squared() < r2)
+                .collect();
+            let mut found: Vec<usize> = got.iter().map(|g| g.0).collect();
+            all.sort_unstable();
+            found.sort_unstable();
+            assert_eq!(found, all, "at {xi}");
+            most = most.max(got.len());
+        }
+        assert!(most > 4 * HITS, "{most} hits at most");
+    }
 }
