@@ -10,6 +10,7 @@
 //!     cargo run --release --example bench -- flags   # each optional flag's cost per substep
 //!     cargo run --release --example bench -- developed [fast|balanced]   # pine's developed flow
 //!     cargo run --release --example bench -- skin [fast|balanced]   # how long a list with a skin would serve
+//!     cargo run --release --example bench -- fingerprint   # a hash of pine's state after 300 substeps
 
 use std::time::Instant;
 use windsph::ffi::*;
@@ -509,7 +510,42 @@ fn skin(only: &[String]) {
 }
 
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
+/// A fingerprint of `pine`'s state after 300 substeps (FAST with DFSPH and
+/// with WCSPH, BALANCED; 750 m half extents, 2 threads, 12 m/s from the
+/// west): FNV-1a of the saved state. A change that claims to leave every
+/// sum as it was (a faster scan, a new layout) must print the same.
+#[allow(dead_code)] // as `main`
+fn fingerprint() {
+    for (name, preset, solver) in [
+        ("fast-dfsph", Preset::Fast, Solver::Dfsph),
+        ("fast", Preset::Fast, Solver::Wcsph),
+        ("balanced", Preset::Balanced, Solver::Wcsph),
+    ] {
+        let mut cfg = Config::preset(preset);
+        cfg.solver = solver;
+        cfg.half_extent_x_m = 750.0;
+        cfg.half_extent_y_m = 750.0;
+        cfg.threads = 2;
+        let mut d = Domain::new(cfg).unwrap();
+        pine(&mut d);
+        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+        for _ in 0..300 {
+            d.substep(1.0).unwrap();
+        }
+        let mut state = Vec::new();
+        d.save_state(&mut state).unwrap();
+        let hash = state.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        });
+        println!("{name}: {} bytes, {hash:016x}", state.len());
+    }
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "fingerprint") {
+        fingerprint();
+        return;
+    }
     if std::env::args().any(|a| a == "flags") {
         flag_costs();
         return;

@@ -225,6 +225,56 @@ impl CellGrid {
         }
     }
 
+    /// The candidates of a run of particles: those in cells `x0..x0 + RUN`
+    /// of one row of cells (the cell of `first` and those after it along x),
+    /// gathered once into `out`, row by row in the order of a query's scan:
+    /// every cell within [`REACH`] of any cell of the run. Those beyond a
+    /// member's own reach lie farther than the radius from it, so a member's
+    /// hits among them are its query's hits, in its query's order. False,
+    /// with `out` unusable, where they do not fit.
+    #[inline]
+    pub(crate) fn gather_run(&self, pos: &[Vec3], first: Vec3, out: &mut Candidates) -> bool {
+        out.len = 0;
+        if self.start.is_empty() {
+            return true;
+        }
+        let c = self.cell_of(first);
+        let lo = |c: usize| c.saturating_sub(REACH);
+        let hi = |c: usize, n: usize| (c + REACH).min(n - 1);
+        let (x0, x1) = (lo(c[0]), hi(c[0] + RUN - 1, self.n[0]));
+        let (y0, y1) = (lo(c[1]), hi(c[1], self.n[1]));
+        let (z0, z1) = (lo(c[2]), hi(c[2], self.n[2]));
+        for z in z0..=z1 {
+            for y in y0..=y1 {
+                let a = self.start[self.key([x0, y, z]) as usize] as usize;
+                let b = self.start[self.key([x1, y, z]) as usize + 1] as usize;
+                let (from, to) = (out.len, out.len + b.saturating_sub(a));
+                if to > CANDIDATES {
+                    return false;
+                }
+                for (k, p) in (from..to).zip(&pos[a..b]) {
+                    out.x[k] = p.x;
+                    out.y[k] = p.y;
+                    out.z[k] = p.z;
+                }
+                for (k, j) in (from..to).zip(a as u32..) {
+                    out.index[k] = j;
+                }
+                out.len = to;
+            }
+        }
+        true
+    }
+
+    /// Whether the particle at `p` belongs to the run that starts at
+    /// `first` ([`CellGrid::gather_run`]): the same row of cells, at most
+    /// `RUN − 1` cells farther along x.
+    #[inline(always)]
+    pub(crate) fn in_run(&self, first: Vec3, p: Vec3) -> bool {
+        let (a, b) = (self.cell_of(first), self.cell_of(p));
+        a[1] == b[1] && a[2] == b[2] && b[0] >= a[0] && b[0] < a[0] + RUN
+    }
+
     /// Cells a query of radius √`radius2` must reach: two points closer than
     /// r lie at most ⌊r/cell⌋ + 1 cells apart along each axis. A query for
     /// less than the grid's radius (the set exchange's spacing-sized ones)
@@ -290,6 +340,68 @@ impl CellGrid {
             }
         });
         call(&hits[..n]);
+    }
+}
+
+/// Cells along x of a run of particles whose candidates are gathered once
+/// ([`CellGrid::gather_run`]). A run reads 25 rows of RUN + 4 cells, each
+/// member tests them all: 8 cells a row at 4, against a query's 5.
+pub(crate) const RUN: usize = 4;
+/// Most candidates a run holds; a run with more takes each member's query.
+pub(crate) const CANDIDATES: usize = 1024;
+
+/// The candidates of a run as a struct of arrays, so that the distance test
+/// over them runs several lanes at a time.
+pub(crate) struct Candidates {
+    pub index: [u32; CANDIDATES],
+    pub x: [f32; CANDIDATES],
+    pub y: [f32; CANDIDATES],
+    pub z: [f32; CANDIDATES],
+    pub len: usize,
+}
+
+impl Candidates {
+    pub fn new() -> Self {
+        Candidates {
+            index: [0; CANDIDATES],
+            x: [0.0; CANDIDATES],
+            y: [0.0; CANDIDATES],
+            z: [0.0; CANDIDATES],
+            len: 0,
+        }
+    }
+
+    /// Writes into `hits` the candidates closer to `xi` than √`radius2`, in
+    /// their order, and returns how many: the distances first (a loop
+    /// without a branch over the arrays, which vectorises), then the hits
+    /// without a branch either. `r2` is scratch.
+    #[inline(always)]
+    pub fn within(
+        &self,
+        xi: Vec3,
+        radius2: f32,
+        r2: &mut [f32; CANDIDATES],
+        hits: &mut [u32; CANDIDATES],
+    ) -> usize {
+        let m = self.len;
+        for (((d, x), y), z) in r2[..m]
+            .iter_mut()
+            .zip(&self.x[..m])
+            .zip(&self.y[..m])
+            .zip(&self.z[..m])
+        {
+            // (xi − xj)·(xi − xj) as `Vec3::length_squared` sums it.
+            let (dx, dy, dz) = (xi.x - x, xi.y - y, xi.z - z);
+            *d = dx * dx + dy * dy + dz * dz;
+        }
+        let mut n = 0;
+        for (&j, &d) in self.index[..m].iter().zip(&r2[..m]) {
+            // n ≤ the candidate's place < CANDIDATES: the mask only spares
+            // a bounds check.
+            hits[n % CANDIDATES] = j;
+            n += usize::from(d < radius2);
+        }
+        n
     }
 }
 

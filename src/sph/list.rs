@@ -1,5 +1,7 @@
 //! Neighbour lists: each SPH particle's fluid neighbours within the support
-//! radius, found once per substep by the cell grid's scan and read by every
+//! radius, found once per substep from the cell grid (the candidates of a
+//! run of particles a few cells along one row gathered once for all of
+//! them, `CellGrid::gather_run`) and read by every
 //! pass of the substep that gathers over them (density, forces; DFSPH's
 //! solves and corrections). Frozen particles get no list, only a mark of
 //! whether any SPH particle lists them (the passes of the open boundary and
@@ -14,6 +16,7 @@
 //! order that does not depend on the number of threads, and, once grown,
 //! without allocation.
 
+use super::grid::{Candidates, CANDIDATES};
 use super::{CellGrid, Set};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -85,6 +88,15 @@ impl ListWriter<'_> {
         self.chunk.index.push(j as u32);
     }
 
+    /// Adds entries to the current particle's list.
+    #[inline(always)]
+    pub fn extend(&mut self, js: &[u32]) {
+        if self.room.lazy && self.chunk.index.capacity() == 0 {
+            self.chunk.index.reserve_exact(CHUNK * self.room.first);
+        }
+        self.chunk.index.extend_from_slice(js);
+    }
+
     /// Ends the chunk, growing its room by [`Room`]'s rule.
     pub fn close(self) {
         debug_assert!(self.room.grow_at * self.room.grow_to >= 1.25);
@@ -115,11 +127,36 @@ impl NeighbourList {
         self.writers(n, FLUID_ROOM)
             .enumerate()
             .for_each(|(c, mut writer)| {
-                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                    writer.next_particle();
-                    if set[i] == Set::Sph {
-                        grid.for_each_neighbour(pos, pos[i], radius2, |j, _, _| writer.push(j));
+                // Per run of particles in a few cells of one row, their
+                // candidates gathered once (`CellGrid::gather_run`): a
+                // query per particle read 25 rows and tested each row's
+                // candidates in a loop of its own, whose end the branch
+                // predictor cannot know.
+                let mut run = Candidates::new();
+                let (mut r2, mut hits) = ([0.0; CANDIDATES], [0; CANDIDATES]);
+                let end = ((c + 1) * CHUNK).min(n);
+                let mut i = c * CHUNK;
+                while i < end {
+                    let first = pos[i];
+                    let mut e = i + 1;
+                    while e < end && grid.in_run(first, pos[e]) {
+                        e += 1;
                     }
+                    let sph = (i..e).any(|q| set[q] == Set::Sph);
+                    let gathered = sph && grid.gather_run(pos, first, &mut run);
+                    for q in i..e {
+                        writer.next_particle();
+                        if set[q] != Set::Sph {
+                            continue;
+                        }
+                        if gathered {
+                            let m = run.within(pos[q], radius2, &mut r2, &mut hits);
+                            writer.extend(&hits[..m]);
+                        } else {
+                            grid.for_each_neighbour(pos, pos[q], radius2, |j, _, _| writer.push(j));
+                        }
+                    }
+                    i = e;
                 }
                 writer.close();
             });
@@ -227,7 +264,8 @@ mod tests {
 
     /// Every SPH particle's list holds what the grid's scan finds at it, in
     /// the scan's order, across chunk boundaries and with parked particles
-    /// left out; a frozen particle is reached exactly where the scan at it
+    /// left out, in runs whose candidates fit and in a cluster where they
+    /// do not; a frozen particle is reached exactly where the scan at it
     /// finds an SPH particle.
     #[test]
     fn a_list_holds_the_scans_neighbours_in_its_order() {
@@ -239,6 +277,11 @@ mod tests {
         };
         for _ in 0..3000 {
             pos.push(Vec3::new(rand(), rand(), rand()) * 12.0);
+        }
+        // A cluster whose runs hold more candidates than a run gathers.
+        let cluster = Vec3::new(3.0, 3.0, 3.0);
+        for _ in 0..1200 {
+            pos.push(cluster + Vec3::new(rand(), rand(), rand()) * 0.5);
         }
         let mut set = vec![Set::Sph; pos.len()];
         for i in (0..pos.len()).step_by(7) {
@@ -287,6 +330,9 @@ mod tests {
             total += got.len();
         }
         assert!(reached > 100 && unreached > 10, "{reached} {unreached}");
+        let mut run = Candidates::new();
+        assert!(!grid.gather_run(&pos, cluster, &mut run));
+        assert!(grid.gather_run(&pos, Vec3::splat(9.0), &mut run) && run.len > 0);
         assert_eq!(list.entries(), total);
         let sph = set.iter().filter(|&&s| s == Set::Sph).count();
         assert!(total > 10 * sph, "{total} entries, {sph} SPH particles");
