@@ -351,13 +351,16 @@ pub(crate) const RUN: usize = 4;
 pub(crate) const CANDIDATES: usize = 1024;
 
 /// The candidates of a run as a struct of arrays, so that the distance test
-/// over them runs several lanes at a time.
+/// over them runs several lanes at a time, and a member's hits among them.
+/// About 24 KB: one per task, on its stack.
 pub(crate) struct Candidates {
-    pub index: [u32; CANDIDATES],
-    pub x: [f32; CANDIDATES],
-    pub y: [f32; CANDIDATES],
-    pub z: [f32; CANDIDATES],
+    index: [u32; CANDIDATES],
+    x: [f32; CANDIDATES],
+    y: [f32; CANDIDATES],
+    z: [f32; CANDIDATES],
     pub len: usize,
+    r2: [f32; CANDIDATES],
+    hits: [u32; CANDIDATES],
 }
 
 impl Candidates {
@@ -368,23 +371,18 @@ impl Candidates {
             y: [0.0; CANDIDATES],
             z: [0.0; CANDIDATES],
             len: 0,
+            r2: [0.0; CANDIDATES],
+            hits: [0; CANDIDATES],
         }
     }
 
-    /// Writes into `hits` the candidates closer to `xi` than √`radius2`, in
-    /// their order, and returns how many: the distances first (a loop
-    /// without a branch over the arrays, which vectorises), then the hits
-    /// without a branch either. `r2` is scratch.
+    /// The candidates closer to `xi` than √`radius2`, in their order: the
+    /// distances first (a loop without a branch over the arrays, which
+    /// vectorises), then the hits, without a branch either.
     #[inline(always)]
-    pub fn within(
-        &self,
-        xi: Vec3,
-        radius2: f32,
-        r2: &mut [f32; CANDIDATES],
-        hits: &mut [u32; CANDIDATES],
-    ) -> usize {
+    pub fn within(&mut self, xi: Vec3, radius2: f32) -> &[u32] {
         let m = self.len;
-        for (((d, x), y), z) in r2[..m]
+        for (((d, x), y), z) in self.r2[..m]
             .iter_mut()
             .zip(&self.x[..m])
             .zip(&self.y[..m])
@@ -395,13 +393,13 @@ impl Candidates {
             *d = dx * dx + dy * dy + dz * dz;
         }
         let mut n = 0;
-        for (&j, &d) in self.index[..m].iter().zip(&r2[..m]) {
+        for (&j, &d) in self.index[..m].iter().zip(&self.r2[..m]) {
             // n ≤ the candidate's place < CANDIDATES: the mask only spares
             // a bounds check.
-            hits[n % CANDIDATES] = j;
+            self.hits[n % CANDIDATES] = j;
             n += usize::from(d < radius2);
         }
-        n
+        &self.hits[..n]
     }
 }
 

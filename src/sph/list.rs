@@ -16,7 +16,7 @@
 //! order that does not depend on the number of threads, and, once grown,
 //! without allocation.
 
-use super::grid::{Candidates, CANDIDATES};
+use super::grid::Candidates;
 use super::{CellGrid, Set};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -133,7 +133,6 @@ impl NeighbourList {
                 // candidates in a loop of its own, whose end the branch
                 // predictor cannot know.
                 let mut run = Candidates::new();
-                let (mut r2, mut hits) = ([0.0; CANDIDATES], [0; CANDIDATES]);
                 let end = ((c + 1) * CHUNK).min(n);
                 let mut i = c * CHUNK;
                 while i < end {
@@ -150,8 +149,7 @@ impl NeighbourList {
                             continue;
                         }
                         if gathered {
-                            let m = run.within(pos[q], radius2, &mut r2, &mut hits);
-                            writer.extend(&hits[..m]);
+                            writer.extend(run.within(pos[q], radius2));
                         } else {
                             grid.for_each_neighbour(pos, pos[q], radius2, |j, _, _| writer.push(j));
                         }
