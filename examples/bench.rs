@@ -509,7 +509,6 @@ fn skin(only: &[String]) {
     }
 }
 
-#[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 /// A fingerprint of `pine`'s state after 300 substeps (FAST with DFSPH and
 /// with WCSPH, BALANCED; 750 m half extents, 2 threads, 12 m/s from the
 /// west): FNV-1a of the saved state. A change that claims to leave every
@@ -541,6 +540,7 @@ fn fingerprint() {
     }
 }
 
+#[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     if std::env::args().any(|a| a == "fingerprint") {
         fingerprint();
