@@ -316,16 +316,23 @@ fn flag_costs() {
     }
 }
 
-/// `pine` as the developed-flow rows run it: 750 m half extents, 2 threads,
-/// 12 m/s from the west, after 30 s of flow from the uniform wind.
+/// `pine` as the developed-flow rows and the fingerprint lay it: 750 m half
+/// extents, 2 threads, 12 m/s from the west, the fill not yet stepped.
 #[allow(dead_code)] // as `main`
-fn developed_pine(mut cfg: Config) -> Domain {
+fn pine_750(mut cfg: Config) -> Domain {
     cfg.half_extent_x_m = 750.0;
     cfg.half_extent_y_m = 750.0;
     cfg.threads = 2;
     let mut d = Domain::new(cfg).unwrap();
     pine(&mut d);
     d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+    d
+}
+
+/// [`pine_750`] after 30 s of flow from the uniform wind.
+#[allow(dead_code)] // as `main`
+fn developed_pine(cfg: Config) -> Domain {
+    let mut d = pine_750(cfg);
     let mut flow = 0.0;
     while flow < 30.0 {
         flow += d.substep(1.0).unwrap();
@@ -522,12 +529,7 @@ fn fingerprint() {
     ] {
         let mut cfg = Config::preset(preset);
         cfg.solver = solver;
-        cfg.half_extent_x_m = 750.0;
-        cfg.half_extent_y_m = 750.0;
-        cfg.threads = 2;
-        let mut d = Domain::new(cfg).unwrap();
-        pine(&mut d);
-        d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+        let mut d = pine_750(cfg);
         for _ in 0..300 {
             d.substep(1.0).unwrap();
         }

@@ -199,10 +199,18 @@ impl CellGrid {
     /// [`CellGrid::for_each_range`] over the cells within `reach` cells of
     /// the cell of `p`, in the same order.
     #[inline(always)]
-    fn for_each_range_within(
+    fn for_each_range_within(&self, p: Vec3, reach: usize, f: impl FnMut(std::ops::Range<usize>)) {
+        self.for_each_range_along(p, reach, 1, f);
+    }
+
+    /// [`CellGrid::for_each_range`] over the cells within `reach` cells of
+    /// any of `cells` cells along x from the cell of `p`, in the same order.
+    #[inline(always)]
+    fn for_each_range_along(
         &self,
         p: Vec3,
         reach: usize,
+        cells: usize,
         mut f: impl FnMut(std::ops::Range<usize>),
     ) {
         if self.start.is_empty() {
@@ -211,7 +219,7 @@ impl CellGrid {
         let c = self.cell_of(p);
         let lo = |c: usize| c.saturating_sub(reach);
         let hi = |c: usize, n: usize| (c + reach).min(n - 1);
-        let (x0, x1) = (lo(c[0]), hi(c[0], self.n[0]));
+        let (x0, x1) = (lo(c[0]), hi(c[0] + cells - 1, self.n[0]));
         let (y0, y1) = (lo(c[1]), hi(c[1], self.n[1]));
         let (z0, z1) = (lo(c[2]), hi(c[2], self.n[2]));
         for z in z0..=z1 {
@@ -235,35 +243,24 @@ impl CellGrid {
     #[inline]
     pub(crate) fn gather_run(&self, pos: &[Vec3], first: Vec3, out: &mut Candidates) -> bool {
         out.len = 0;
-        if self.start.is_empty() {
-            return true;
-        }
-        let c = self.cell_of(first);
-        let lo = |c: usize| c.saturating_sub(REACH);
-        let hi = |c: usize, n: usize| (c + REACH).min(n - 1);
-        let (x0, x1) = (lo(c[0]), hi(c[0] + RUN - 1, self.n[0]));
-        let (y0, y1) = (lo(c[1]), hi(c[1], self.n[1]));
-        let (z0, z1) = (lo(c[2]), hi(c[2], self.n[2]));
-        for z in z0..=z1 {
-            for y in y0..=y1 {
-                let a = self.start[self.key([x0, y, z]) as usize] as usize;
-                let b = self.start[self.key([x1, y, z]) as usize + 1] as usize;
-                let (from, to) = (out.len, out.len + b.saturating_sub(a));
-                if to > CANDIDATES {
-                    return false;
-                }
-                for (k, p) in (from..to).zip(&pos[a..b]) {
-                    out.x[k] = p.x;
-                    out.y[k] = p.y;
-                    out.z[k] = p.z;
-                }
-                for (k, j) in (from..to).zip(a as u32..) {
-                    out.index[k] = j;
-                }
-                out.len = to;
+        let mut fits = true;
+        self.for_each_range_along(first, REACH, RUN, |range| {
+            let (from, to) = (out.len, out.len + range.len());
+            fits &= to <= CANDIDATES;
+            if !fits {
+                return;
             }
-        }
-        true
+            for (k, p) in (from..to).zip(&pos[range.clone()]) {
+                out.x[k] = p.x;
+                out.y[k] = p.y;
+                out.z[k] = p.z;
+            }
+            for (k, j) in (from..to).zip(range.start as u32..) {
+                out.index[k] = j;
+            }
+            out.len = to;
+        });
+        fits
     }
 
     /// Whether the particle at `p` belongs to the run that starts at
