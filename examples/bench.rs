@@ -15,6 +15,7 @@
 use std::time::Instant;
 use windsph::ffi::*;
 use windsph::glam::Vec3;
+use windsph::sph::simd::{self, Isa};
 use windsph::{Config, Domain, Flags, HeightField, Preset, Set, Solver};
 
 const DEM: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/jacksboro_fault_dem.asc");
@@ -384,6 +385,43 @@ fn developed(only: &[String]) {
     }
 }
 
+/// Each instruction-set path ([`Isa`]) the CPU can take, on `pine`'s
+/// developed flow (as [`developed`]): the paths alternated substep by
+/// substep over the next 20 s of flow, so that every path sees the same
+/// flow; the median substep per path. The results do not depend on the path.
+#[allow(dead_code)] // as `main`
+fn paths(only: &[String]) {
+    let isas: Vec<Isa> = Isa::ALL.into_iter().filter(|i| i.available()).collect();
+    println!("| pine, developed flow | path | substep (median) | against the baseline |");
+    println!("|---|---|---|---|");
+    for (name, preset) in [("fast", Preset::Fast), ("balanced", Preset::Balanced)] {
+        if !only.is_empty() && !only.iter().any(|o| o == name) {
+            continue;
+        }
+        let mut d = developed_pine(Config::preset(preset));
+        let mut times = vec![Vec::new(); isas.len()];
+        let (mut timed, mut k) = (0.0, 0);
+        while timed < 20.0 {
+            let p = k % isas.len();
+            assert!(simd::set_active(isas[p]));
+            let t = Instant::now();
+            timed += d.substep(1.0).unwrap();
+            times[p].push(t.elapsed().as_secs_f64());
+            k += 1;
+        }
+        simd::set_active(Isa::best());
+        let base = median(times[0].clone());
+        for (isa, t) in isas.iter().zip(times) {
+            let m = median(t);
+            println!(
+                "| {name} | {isa:?} | {:.2} ms | {:+.1}% |",
+                m * 1e3,
+                100.0 * (m / base - 1.0)
+            );
+        }
+    }
+}
+
 /// For a Verlet skin s (lists of the neighbours within h + s, kept until
 /// some particle has moved s/2 since the build): on `pine`'s developed flow
 /// (as [`developed`]), how many substeps a list would serve. Particles are
@@ -550,6 +588,11 @@ fn main() {
     }
     if std::env::args().any(|a| a == "flags") {
         flag_costs();
+        return;
+    }
+    if std::env::args().any(|a| a == "paths") {
+        let only: Vec<String> = std::env::args().skip(2).collect();
+        paths(&only);
         return;
     }
     if std::env::args().any(|a| a == "skin") {

@@ -12,6 +12,7 @@
 //! one cell still fall into adjacent cells: the search stays exact for points
 //! outside the bounds (and for non-finite ones, which have no neighbours).
 
+use super::simd::{self, Isa};
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -373,11 +374,30 @@ impl Candidates {
         }
     }
 
-    /// The candidates closer to `xi` than √`radius2`, in their order: the
-    /// distances first (a loop without a branch over the arrays, which
-    /// vectorises), then the hits, without a branch either.
+    /// The candidates closer to `xi` than √`radius2`, in their order, on the
+    /// path [`simd::active`] says.
     #[inline(always)]
     pub fn within(&mut self, xi: Vec3, radius2: f32) -> &[u32] {
+        self.within_on(simd::active(), xi, radius2)
+    }
+
+    /// [`Candidates::within`] on the path `isa` (the baseline where the CPU
+    /// cannot take it): the same hits on every path.
+    #[inline(always)]
+    pub fn within_on(&mut self, isa: Isa, xi: Vec3, radius2: f32) -> &[u32] {
+        let n = match isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 and POPCNT (`Isa::available`).
+            Isa::Avx2 if isa.available() => unsafe { self.hits_avx2(xi, radius2) },
+            _ => self.hits_baseline(xi, radius2),
+        };
+        &self.hits[..n]
+    }
+
+    /// The distances first (a loop without a branch over the arrays, which
+    /// the compiler vectorises), then the hits, without a branch either.
+    #[inline(always)]
+    fn hits_baseline(&mut self, xi: Vec3, radius2: f32) -> usize {
         let m = self.len;
         for (((d, x), y), z) in self.r2[..m]
             .iter_mut()
@@ -396,9 +416,78 @@ impl Candidates {
             self.hits[n % CANDIDATES] = j;
             n += usize::from(d < radius2);
         }
-        &self.hits[..n]
+        n
+    }
+
+    /// Eight candidates at a time: their distances (the baseline's
+    /// operations in its order, no fused multiply-add), the mask of those
+    /// within the radius, and their indices moved to the front by the
+    /// mask's permutation ([`COMPRESS`]) and stored whole; the count of hits
+    /// advances by the mask's bits, so the next store overwrites the misses.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt")]
+    unsafe fn hits_avx2(&mut self, xi: Vec3, radius2: f32) -> usize {
+        use std::arch::x86_64::*;
+        let m = self.len.min(CANDIDATES);
+        let mut n = 0;
+        let mut k = 0;
+        // SAFETY: every load reads k..k + 8 ≤ m ≤ CANDIDATES, and every store
+        // writes n..n + 8 with n ≤ k.
+        unsafe {
+            let (px, py, pz) = (
+                _mm256_set1_ps(xi.x),
+                _mm256_set1_ps(xi.y),
+                _mm256_set1_ps(xi.z),
+            );
+            let r2 = _mm256_set1_ps(radius2);
+            while k + 8 <= m {
+                let dx = _mm256_sub_ps(px, _mm256_loadu_ps(self.x.as_ptr().add(k)));
+                let dy = _mm256_sub_ps(py, _mm256_loadu_ps(self.y.as_ptr().add(k)));
+                let dz = _mm256_sub_ps(pz, _mm256_loadu_ps(self.z.as_ptr().add(k)));
+                let d = _mm256_add_ps(
+                    _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                    _mm256_mul_ps(dz, dz),
+                );
+                // Ordered: a NaN distance is no hit, as `d < radius2`.
+                let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, r2)) as usize;
+                let index = _mm256_loadu_si256(self.index.as_ptr().add(k).cast());
+                let perm = _mm256_loadu_si256(COMPRESS[mask].as_ptr().cast());
+                _mm256_storeu_si256(
+                    self.hits.as_mut_ptr().add(n).cast(),
+                    _mm256_permutevar8x32_epi32(index, perm),
+                );
+                n += mask.count_ones() as usize;
+                k += 8;
+            }
+        }
+        for k in k..m {
+            let (dx, dy, dz) = (xi.x - self.x[k], xi.y - self.y[k], xi.z - self.z[k]);
+            self.hits[n] = self.index[k];
+            n += usize::from(dx * dx + dy * dy + dz * dz < radius2);
+        }
+        n
     }
 }
+
+/// For each mask of eight lanes, the lanes whose bit is set, in order, then
+/// zeros: the permutation that moves a mask's hits to the front.
+#[cfg(target_arch = "x86_64")]
+static COMPRESS: [[u32; 8]; 256] = {
+    let mut table = [[0u32; 8]; 256];
+    let mut mask = 0;
+    while mask < 256 {
+        let (mut lane, mut n) = (0, 0);
+        while lane < 8 {
+            if mask & (1 << lane) != 0 {
+                table[mask][n] = lane as u32;
+                n += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
 
 /// Hits a neighbour query holds before it calls back: more than the
 /// neighbours of a particle in a developed flow (30–60), so that most
@@ -477,5 +566,54 @@ mod tests {
             most = most.max(got.len());
         }
         assert!(most > 4 * HITS, "{most} hits at most");
+    }
+
+    /// Every path the CPU can take ([`Isa::ALL`]) finds, among a run's
+    /// candidates, those closer than the radius and no other, in their
+    /// order: for every count of candidates modulo the eight lanes, up to a
+    /// full run, for radii that take none, some and all, for a candidate at
+    /// exactly the radius (no hit) and for one at NaN (no hit).
+    #[test]
+    fn every_path_finds_a_runs_hits_in_order() {
+        let mut s = 11u32;
+        let mut rand = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        let xi = Vec3::new(2.0, 2.0, 2.0);
+        for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+            for m in (0..=40).chain([1015, 1016, 1017, 1023, CANDIDATES]) {
+                let mut c = Candidates::new();
+                let mut pos = Vec::new();
+                for k in 0..m {
+                    let p = match k {
+                        3 => xi + Vec3::X,
+                        5 => Vec3::NAN,
+                        _ => Vec3::new(rand(), rand(), rand()) * 4.0,
+                    };
+                    (c.x[k], c.y[k], c.z[k]) = (p.x, p.y, p.z);
+                    c.index[k] = (7 * k as u32 + 3) % 2048;
+                    pos.push(p);
+                }
+                c.len = m;
+                for r2 in [0.0, 0.3, 1.0, 2.5, 100.0] {
+                    let want: Vec<u32> = (0..m)
+                        .filter(|&k| (xi - pos[k]).length_squared() < r2)
+                        .map(|k| c.index[k])
+                        .collect();
+                    assert_eq!(
+                        c.within_on(isa, xi, r2),
+                        want,
+                        "{isa:?}, {m} candidates, r² {r2}"
+                    );
+                }
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(
+            Isa::best() == Isa::Avx2,
+            std::arch::is_x86_feature_detected!("avx2"),
+            "the dispatch takes AVX2 where the CPU has it"
+        );
     }
 }

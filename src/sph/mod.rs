@@ -1,9 +1,10 @@
 //! The SPH fluid: kernels, neighbour grid, particle state (one struct of
-//! arrays) and the solver step.
+//! arrays), the instruction set of the inner loops, and the solver step.
 
 pub mod grid;
 pub mod kernel;
 pub mod list;
+pub mod simd;
 
 use crate::config::{Config, Dim, Flags, PressureKernel, Solver};
 use glam::Vec3;
