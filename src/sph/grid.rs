@@ -303,18 +303,49 @@ impl CellGrid {
     /// written and the count of hits advanced by the test, and `f` is called
     /// for the hits afterwards. In a developed flow whether a candidate lies
     /// within the radius is as good as random, and a branch on it is
-    /// mispredicted about as often as it is not.
+    /// mispredicted about as often as it is not. On the path
+    /// [`simd::active`] says; every path calls `f` alike.
     #[inline(always)]
     pub fn for_each_neighbour(
         &self,
         pos: &[Vec3],
         xi: Vec3,
         radius2: f32,
-        mut f: impl FnMut(usize, Vec3, f32),
+        f: impl FnMut(usize, Vec3, f32),
+    ) {
+        self.for_each_neighbour_on(simd::active(), pos, xi, radius2, f);
+    }
+
+    /// [`CellGrid::for_each_neighbour`] on the path `isa` (the baseline
+    /// where the CPU cannot take it).
+    #[inline(always)]
+    pub fn for_each_neighbour_on(
+        &self,
+        isa: Isa,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        f: impl FnMut(usize, Vec3, f32),
     ) {
         if self.beyond(xi, radius2) {
             return;
         }
+        match isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the CPU has AVX2 and POPCNT (`Isa::available`).
+            Isa::Avx2 if isa.available() => unsafe { self.neighbours_avx2(pos, xi, radius2, f) },
+            _ => self.neighbours_baseline(pos, xi, radius2, f),
+        }
+    }
+
+    #[inline(always)]
+    fn neighbours_baseline(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
         let mut hits = [0u32; HITS];
         let mut n = 0;
         let mut call = |hits: &[u32]| {
@@ -335,6 +366,97 @@ impl CellGrid {
                 // n < HITS here: the mask only spares a bounds check.
                 hits[n % HITS] = (start + k) as u32;
                 n += usize::from(r2 < radius2);
+            }
+        });
+        call(&hits[..n]);
+    }
+
+    /// Eight candidates of a row at a time, read from the positions as they
+    /// lie (x, y, z of eight particles in three 256-bit registers, put
+    /// apart by five shuffles), the lanes past the row's end masked off, the
+    /// hits compressed as in [`Candidates::within`]. Reading eight needs
+    /// eight particles in `pos` from the row's place; the last few of `pos`
+    /// are tested one at a time.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,popcnt")]
+    unsafe fn neighbours_avx2(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        mut f: impl FnMut(usize, Vec3, f32),
+    ) {
+        use std::arch::x86_64::*;
+        // Room for a whole vector's store past the last hit kept.
+        let mut hits = [0u32; HITS + 8];
+        let mut n = 0;
+        let mut call = |hits: &[u32]| {
+            for &j in hits {
+                let j = j as usize;
+                let rij = xi - pos[j];
+                f(j, rij, rij.length_squared());
+            }
+        };
+        let len = pos.len();
+        let base = pos.as_ptr().cast::<f32>();
+        // SAFETY (every block below): loads read the 24 floats of particles
+        // k..k + 8 ≤ len; stores write hits[n..n + 8] with n + 8 ≤ HITS + 8.
+        // (Before Rust 1.87 these intrinsics are unsafe.)
+        #[allow(unused_unsafe)]
+        let (px, py, pz, r2) = unsafe {
+            (
+                _mm256_set1_ps(xi.x),
+                _mm256_set1_ps(xi.y),
+                _mm256_set1_ps(xi.z),
+                _mm256_set1_ps(radius2),
+            )
+        };
+        self.for_each_range_within(xi, self.reach_of(radius2), |range| {
+            let mut k = range.start;
+            while k < range.end {
+                if n + 8 > HITS {
+                    call(&hits[..n]);
+                    n = 0;
+                }
+                if k + 8 > len {
+                    let r = (xi - pos[k]).length_squared();
+                    hits[n] = k as u32;
+                    n += usize::from(r < radius2);
+                    k += 1;
+                    continue;
+                }
+                unsafe {
+                    let p = base.add(3 * k);
+                    let half = |o: usize| _mm_loadu_ps(p.add(o));
+                    let m03 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(half(0)), half(12));
+                    let m14 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(half(4)), half(16));
+                    let m25 = _mm256_insertf128_ps::<1>(_mm256_castps128_ps256(half(8)), half(20));
+                    // Per 128-bit half: xy = x2 y2 x3 y3, yz = y0 z0 y1 z1.
+                    let xy = _mm256_shuffle_ps::<0b10_01_11_10>(m14, m25);
+                    let yz = _mm256_shuffle_ps::<0b01_00_10_01>(m03, m14);
+                    let x = _mm256_shuffle_ps::<0b10_00_11_00>(m03, xy);
+                    let y = _mm256_shuffle_ps::<0b11_01_10_00>(yz, xy);
+                    let z = _mm256_shuffle_ps::<0b11_00_11_01>(yz, m25);
+                    let (dx, dy, dz) = (
+                        _mm256_sub_ps(px, x),
+                        _mm256_sub_ps(py, y),
+                        _mm256_sub_ps(pz, z),
+                    );
+                    // The baseline's operations in its order (no fused
+                    // multiply-add): the same r², the same hits.
+                    let d = _mm256_add_ps(
+                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+                        _mm256_mul_ps(dz, dz),
+                    );
+                    let lanes = (range.end - k).min(8);
+                    let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, r2)) as usize
+                        & ((1 << lanes) - 1);
+                    let perm = _mm256_loadu_si256(COMPRESS[mask].as_ptr().cast());
+                    let index = _mm256_add_epi32(perm, _mm256_set1_epi32(k as i32));
+                    _mm256_storeu_si256(hits.as_mut_ptr().add(n).cast(), index);
+                    n += mask.count_ones() as usize;
+                }
+                k += 8;
             }
         });
         call(&hits[..n]);
@@ -546,6 +668,11 @@ mod tests {
         {
             let mut got = Vec::new();
             grid.for_each_neighbour(&pos, xi, r2, |j, rij, d2| got.push((j, rij, d2)));
+            for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
+                let mut on = Vec::new();
+                grid.for_each_neighbour_on(isa, &pos, xi, r2, |j, rij, d2| on.push((j, rij, d2)));
+                assert_eq!(on, got, "{isa:?} at {xi}");
+            }
             let mut rows = Vec::new();
             grid.for_each_range(xi, |range| {
                 for j in range {
