@@ -14,7 +14,7 @@
 
 use std::time::Instant;
 use windsph::ffi::*;
-use windsph::glam::Vec3;
+use windsph::glam::{DVec3, Vec3};
 use windsph::sph::simd::{self, Isa};
 use windsph::{Config, Domain, Flags, HeightField, Preset, Set, Solver};
 
@@ -556,8 +556,10 @@ fn skin(only: &[String]) {
 
 /// A fingerprint of `pine`'s state after 300 substeps (FAST with DFSPH and
 /// with WCSPH, BALANCED; 750 m half extents, 2 threads, 12 m/s from the
-/// west): FNV-1a of the saved state. A change that claims to leave every
-/// sum as it was (a faster scan, a new layout) must print the same.
+/// west): FNV-1a of the saved state, and of 10 000 samples (every field)
+/// at points from the ground to above the lid. A change that claims to
+/// leave every sum as it was (a faster scan, a new layout, another
+/// instruction-set path: `fingerprint baseline`) must print the same.
 #[allow(dead_code)] // as `main`
 fn fingerprint() {
     for (name, preset, solver) in [
@@ -576,13 +578,47 @@ fn fingerprint() {
         let hash = state.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
             (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
         });
-        println!("{name}: {} bytes, {hash:016x}", state.len());
+        // And 10 000 samples, every field, at points over the region, from
+        // the ground to above the lid.
+        let c = d.center().unwrap();
+        let mut s = 5u32;
+        let mut rand = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f64 / (1 << 24) as f64
+        };
+        let points: Vec<DVec3> = (0..10_000)
+            .map(|_| {
+                let (x, y) = (c.x + rand() * 1600.0 - 800.0, c.y + rand() * 1600.0 - 800.0);
+                let ground = d.terrain_height(x, y).unwrap();
+                DVec3::new(x, y, ground + rand() * 600.0 - 20.0)
+            })
+            .collect();
+        let bits = d
+            .sample_batch(&points)
+            .unwrap()
+            .iter()
+            .flat_map(|s| {
+                let mut v = vec![s.wind.x, s.wind.y, s.wind.z, s.density, s.turbulence];
+                v.extend(s.gradient);
+                v
+            })
+            .fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+                (h ^ v.to_bits() as u64).wrapping_mul(0x0100_0000_01b3)
+            });
+        println!(
+            "{name}: {} bytes, {hash:016x}; samples {bits:016x}",
+            state.len()
+        );
     }
 }
 
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     if std::env::args().any(|a| a == "fingerprint") {
+        // `fingerprint baseline`: on the baseline path (the same hashes).
+        if std::env::args().any(|a| a == "baseline") {
+            simd::set_active(Isa::Baseline);
+        }
         fingerprint();
         return;
     }

@@ -297,17 +297,12 @@ impl Domain {
         NEAR.with_borrow_mut(|near| {
             let f = &sim.fluid;
             near.clear();
-            f.grid.for_each_range(local, |range| {
-                for j in range {
-                    let r = f.pos[j] - local;
-                    if k.h2 - r.length_squared() > 0.0 {
-                        near.push(Near {
-                            r,
-                            vel: f.vel[j],
-                            density: f.density[j],
-                        });
-                    }
-                }
+            f.grid.for_each_neighbour(&f.pos, local, k.h2, |j, _, _| {
+                near.push(Near {
+                    r: f.pos[j] - local,
+                    vel: f.vel[j],
+                    density: f.density[j],
+                })
             });
             // Weights (h² − r²)³, poly6 without its constant, which cancels.
             // Positions relative to the point.
