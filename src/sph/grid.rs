@@ -397,6 +397,8 @@ impl CellGrid {
                 f(j, rij, rij.length_squared());
             }
         };
+        // `Vec3` is three packed f32 (glam: `repr(C)`, no padding).
+        const _: () = assert!(std::mem::size_of::<Vec3>() == 12);
         let len = pos.len();
         let base = pos.as_ptr().cast::<f32>();
         // SAFETY (every block below): loads read the 24 floats of particles
