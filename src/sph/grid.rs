@@ -348,13 +348,7 @@ impl CellGrid {
     ) {
         let mut hits = [0u32; HITS];
         let mut n = 0;
-        let mut call = |hits: &[u32]| {
-            for &j in hits {
-                let j = j as usize;
-                let rij = xi - pos[j];
-                f(j, rij, rij.length_squared());
-            }
-        };
+        let mut call = |hits: &[u32]| call_back(pos, xi, hits, &mut f);
         self.for_each_range_within(xi, self.reach_of(radius2), |range| {
             let start = range.start;
             for (k, pj) in pos[range].iter().enumerate() {
@@ -390,29 +384,14 @@ impl CellGrid {
         // Room for a whole vector's store past the last hit kept.
         let mut hits = [0u32; HITS + 8];
         let mut n = 0;
-        let mut call = |hits: &[u32]| {
-            for &j in hits {
-                let j = j as usize;
-                let rij = xi - pos[j];
-                f(j, rij, rij.length_squared());
-            }
-        };
+        let mut call = |hits: &[u32]| call_back(pos, xi, hits, &mut f);
         // `Vec3` is three packed f32 (glam: `repr(C)`, no padding).
         const _: () = assert!(std::mem::size_of::<Vec3>() == 12);
         let len = pos.len();
         let base = pos.as_ptr().cast::<f32>();
         // SAFETY (every block below): loads read the 24 floats of particles
         // k..k + 8 ≤ len; stores write hits[n..n + 8] with n + 8 ≤ HITS + 8.
-        // (Before Rust 1.87 these intrinsics are unsafe.)
-        #[allow(unused_unsafe)]
-        let (px, py, pz, r2) = unsafe {
-            (
-                _mm256_set1_ps(xi.x),
-                _mm256_set1_ps(xi.y),
-                _mm256_set1_ps(xi.z),
-                _mm256_set1_ps(radius2),
-            )
-        };
+        let (at, r2) = unsafe { (splat(xi), _mm256_set1_ps(radius2)) };
         self.for_each_range_within(xi, self.reach_of(radius2), |range| {
             let mut k = range.start;
             while k < range.end {
@@ -439,20 +418,8 @@ impl CellGrid {
                     let x = _mm256_shuffle_ps::<0b10_00_11_00>(m03, xy);
                     let y = _mm256_shuffle_ps::<0b11_01_10_00>(yz, xy);
                     let z = _mm256_shuffle_ps::<0b11_00_11_01>(yz, m25);
-                    let (dx, dy, dz) = (
-                        _mm256_sub_ps(px, x),
-                        _mm256_sub_ps(py, y),
-                        _mm256_sub_ps(pz, z),
-                    );
-                    // The baseline's operations in its order (no fused
-                    // multiply-add): the same r², the same hits.
-                    let d = _mm256_add_ps(
-                        _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                        _mm256_mul_ps(dz, dz),
-                    );
                     let lanes = (range.end - k).min(8);
-                    let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, r2)) as usize
-                        & ((1 << lanes) - 1);
+                    let mask = within_mask(at, [x, y, z], r2) & ((1 << lanes) - 1);
                     let perm = _mm256_loadu_si256(COMPRESS[mask].as_ptr().cast());
                     let index = _mm256_add_epi32(perm, _mm256_set1_epi32(k as i32));
                     _mm256_storeu_si256(hits.as_mut_ptr().add(n).cast(), index);
@@ -558,22 +525,14 @@ impl Candidates {
         // SAFETY: every load reads k..k + 8 ≤ m ≤ CANDIDATES, and every store
         // writes n..n + 8 with n ≤ k.
         unsafe {
-            let (px, py, pz) = (
-                _mm256_set1_ps(xi.x),
-                _mm256_set1_ps(xi.y),
-                _mm256_set1_ps(xi.z),
-            );
-            let r2 = _mm256_set1_ps(radius2);
+            let (at, r2) = (splat(xi), _mm256_set1_ps(radius2));
             while k + 8 <= m {
-                let dx = _mm256_sub_ps(px, _mm256_loadu_ps(self.x.as_ptr().add(k)));
-                let dy = _mm256_sub_ps(py, _mm256_loadu_ps(self.y.as_ptr().add(k)));
-                let dz = _mm256_sub_ps(pz, _mm256_loadu_ps(self.z.as_ptr().add(k)));
-                let d = _mm256_add_ps(
-                    _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
-                    _mm256_mul_ps(dz, dz),
-                );
-                // Ordered: a NaN distance is no hit, as `d < radius2`.
-                let mask = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, r2)) as usize;
+                let xyz = [
+                    _mm256_loadu_ps(self.x.as_ptr().add(k)),
+                    _mm256_loadu_ps(self.y.as_ptr().add(k)),
+                    _mm256_loadu_ps(self.z.as_ptr().add(k)),
+                ];
+                let mask = within_mask(at, xyz, r2);
                 let index = _mm256_loadu_si256(self.index.as_ptr().add(k).cast());
                 let perm = _mm256_loadu_si256(COMPRESS[mask].as_ptr().cast());
                 _mm256_storeu_si256(
@@ -590,6 +549,60 @@ impl Candidates {
             n += usize::from(dx * dx + dy * dy + dz * dz < radius2);
         }
         n
+    }
+}
+
+/// Calls `f(j, xi − xj, r²)` for each of the hits, in their order.
+#[inline(always)]
+fn call_back(pos: &[Vec3], xi: Vec3, hits: &[u32], f: &mut impl FnMut(usize, Vec3, f32)) {
+    for &j in hits {
+        let j = j as usize;
+        let rij = xi - pos[j];
+        f(j, rij, rij.length_squared());
+    }
+}
+
+/// `p`'s coordinates, each in all eight lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn splat(p: Vec3) -> [std::arch::x86_64::__m256; 3] {
+    use std::arch::x86_64::*;
+    #[allow(unused_unsafe)] // Before Rust 1.87 these intrinsics are unsafe.
+    unsafe {
+        [
+            _mm256_set1_ps(p.x),
+            _mm256_set1_ps(p.y),
+            _mm256_set1_ps(p.z),
+        ]
+    }
+}
+
+/// The mask of the eight points (x, y, z lanes) closer to `at` than
+/// √`radius2`: (at − x)² + (at − y)² + (at − z)², the baseline's operations
+/// in its order (no fused multiply-add), so the same r² and the same hits;
+/// the compare is ordered, so a NaN distance is no hit, as `r² < radius2`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn within_mask(
+    at: [std::arch::x86_64::__m256; 3],
+    [x, y, z]: [std::arch::x86_64::__m256; 3],
+    radius2: std::arch::x86_64::__m256,
+) -> usize {
+    use std::arch::x86_64::*;
+    #[allow(unused_unsafe)] // Before Rust 1.87 these intrinsics are unsafe.
+    unsafe {
+        let (dx, dy, dz) = (
+            _mm256_sub_ps(at[0], x),
+            _mm256_sub_ps(at[1], y),
+            _mm256_sub_ps(at[2], z),
+        );
+        let d = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(dx, dx), _mm256_mul_ps(dy, dy)),
+            _mm256_mul_ps(dz, dz),
+        );
+        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, radius2)) as usize
     }
 }
 
@@ -663,11 +676,17 @@ mod tests {
         let mut queries: Vec<Vec3> = pos.iter().step_by(7).copied().collect();
         queries.extend([centre, Vec3::new(10.5, 5.0, 5.0), Vec3::splat(-3.0)]);
         let mut most = 0;
-        // The grid's radius, and less (fewer cells scanned).
-        for (xi, r2) in queries
-            .iter()
-            .flat_map(|&xi| [(xi, radius * radius), (xi, 0.09), (xi, 0.36)])
-        {
+        // The grid's radius, and less (fewer cells scanned); and a radius at
+        // exactly the distance of a particle (no hit).
+        let at_radius = |xi: Vec3| (xi - pos[(xi.x * 400.0) as usize % pos.len()]).length_squared();
+        for (xi, r2) in queries.iter().flat_map(|&xi| {
+            [
+                (xi, radius * radius),
+                (xi, 0.09),
+                (xi, 0.36),
+                (xi, at_radius(xi).min(radius * radius)),
+            ]
+        }) {
             let mut got = Vec::new();
             grid.for_each_neighbour(&pos, xi, r2, |j, rij, d2| got.push((j, rij, d2)));
             for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
@@ -738,11 +757,5 @@ mod tests {
                 }
             }
         }
-        #[cfg(target_arch = "x86_64")]
-        assert_eq!(
-            Isa::best() == Isa::Avx2,
-            std::arch::is_x86_feature_detected!("avx2"),
-            "the dispatch takes AVX2 where the CPU has it"
-        );
     }
 }

@@ -81,3 +81,23 @@ pub fn set_active(isa: Isa) -> bool {
     ACTIVE.store(isa as u8, Ordering::Relaxed);
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Unless told otherwise the loops take the widest path the CPU has:
+    /// AVX2 wherever the CPU reports it.
+    #[test]
+    fn the_loops_take_the_widest_path_the_cpu_has() {
+        assert_eq!(active(), Isa::best());
+        assert!(Isa::Baseline.available());
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(
+            Isa::Avx2.available(),
+            std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("popcnt")
+        );
+        assert_eq!(Isa::best() == Isa::Avx2, Isa::Avx2.available());
+    }
+}
