@@ -10,6 +10,7 @@
 //!     cargo run --release --example bench -- flags   # each optional flag's cost per substep
 //!     cargo run --release --example bench -- developed [fast|balanced]   # pine's developed flow
 //!     cargo run --release --example bench -- skin [fast|balanced]   # how long a list with a skin would serve
+//!     cargo run --release --example bench -- moving   # the FDM demo's load: fixed, then following an aircraft
 //!     cargo run --release --example bench -- fingerprint   # a hash of pine's state after 300 substeps
 
 use std::time::Instant;
@@ -612,6 +613,72 @@ fn fingerprint() {
     }
 }
 
+/// The FDM demo's load without its flight model: `pine` at FAST with the
+/// demo's `max_wind_mps` (18 for 12 m/s), 120 Hz frames of `step(1/120)`,
+/// 20 s of flow, then 20 s timed. Rows take the demo's differences from
+/// [`developed`] one at a time: the wind from 315° instead of 270°, then the
+/// domain moved to a point flying 30 m/s along the ridge (south-west, as the
+/// demo's glider) before every frame.
+#[allow(dead_code)] // as `main`
+fn moving() {
+    const HZ: f64 = 120.0;
+    println!("| pine at FAST, max_wind_mps 18, 120 Hz frames | substeps/s of flow | library time per substep | per frame, mean | of it set_center | real-time factor |");
+    println!("|---|---|---|---|---|---|");
+    let along = std::f64::consts::FRAC_1_SQRT_2;
+    for (name, from_deg, flies) in [
+        ("wind from 270°, fixed", 270.0f64, false),
+        ("wind from 315°, fixed", 315.0, false),
+        ("wind from 315°, moving 30 m/s", 315.0, true),
+    ] {
+        let mut cfg = Config::preset(Preset::Fast);
+        cfg.half_extent_x_m = 750.0;
+        cfg.half_extent_y_m = 750.0;
+        cfg.height_m = 300.0;
+        cfg.max_wind_mps = 18.0;
+        cfg.threads = 2;
+        let mut d = Domain::new(cfg).unwrap();
+        pine(&mut d);
+        let to = (from_deg + 180.0).to_radians();
+        let wind = Vec3::new(12.0 * to.sin() as f32, 12.0 * to.cos() as f32, 0.0);
+        d.set_global_wind(wind).unwrap();
+        let start = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
+        let mut t = 0.0;
+        // Returns the seconds `set_center` took.
+        let frame = |d: &mut Domain, t: &mut f64| {
+            let clock = Instant::now();
+            if flies {
+                let s = 30.0 * *t;
+                d.set_center(start.x - along * s, start.y - along * s)
+                    .unwrap();
+            }
+            let moved = clock.elapsed().as_secs_f64();
+            d.step(1.0 / HZ).unwrap();
+            *t += 1.0 / HZ;
+            moved
+        };
+        while t < 20.0 {
+            frame(&mut d, &mut t);
+        }
+        let before = d.stats().substeps_total;
+        let clock = Instant::now();
+        let frames = (20.0 * HZ) as usize;
+        let mut moving = 0.0;
+        for _ in 0..frames {
+            moving += frame(&mut d, &mut t);
+        }
+        let wall = clock.elapsed().as_secs_f64();
+        let substeps = (d.stats().substeps_total - before) as f64;
+        println!(
+            "| {name} | {:.1} | {:.1} ms | {:.2} ms | {:.2} ms | {:.2} |",
+            substeps / 20.0,
+            1e3 * wall / substeps,
+            1e3 * wall / frames as f64,
+            1e3 * moving / frames as f64,
+            20.0 / wall
+        );
+    }
+}
+
 #[allow(dead_code)] // `cargo bench` includes this file and calls `table` itself.
 fn main() {
     if std::env::args().any(|a| a == "fingerprint") {
@@ -634,6 +701,10 @@ fn main() {
     if std::env::args().any(|a| a == "skin") {
         let only: Vec<String> = std::env::args().skip(2).collect();
         skin(&only);
+        return;
+    }
+    if std::env::args().any(|a| a == "moving") {
+        moving();
         return;
     }
     if std::env::args().any(|a| a == "developed") {
