@@ -631,17 +631,14 @@ fn moving() {
         ("wind from 315°, moving 30 m/s", 315.0, true),
     ] {
         let mut cfg = Config::preset(Preset::Fast);
-        cfg.half_extent_x_m = 750.0;
-        cfg.half_extent_y_m = 750.0;
         cfg.height_m = 300.0;
         cfg.max_wind_mps = 18.0;
-        cfg.threads = 2;
-        let mut d = Domain::new(cfg).unwrap();
-        pine(&mut d);
+        let mut d = pine_750(cfg);
+        // The same 12 m/s as `pine_750`'s, from `from_deg`, before any substep.
         let to = (from_deg + 180.0).to_radians();
         let wind = Vec3::new(12.0 * to.sin() as f32, 12.0 * to.cos() as f32, 0.0);
         d.set_global_wind(wind).unwrap();
-        let start = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
+        let start = d.center().unwrap();
         let mut t = 0.0;
         // Returns the seconds `set_center` took.
         let frame = |d: &mut Domain, t: &mut f64| {
@@ -662,9 +659,9 @@ fn moving() {
         let before = d.stats().substeps_total;
         let clock = Instant::now();
         let frames = (20.0 * HZ) as usize;
-        let mut moving = 0.0;
+        let mut centring = 0.0;
         for _ in 0..frames {
-            moving += frame(&mut d, &mut t);
+            centring += frame(&mut d, &mut t);
         }
         let wall = clock.elapsed().as_secs_f64();
         let substeps = (d.stats().substeps_total - before) as f64;
@@ -673,7 +670,7 @@ fn moving() {
             substeps / 20.0,
             1e3 * wall / substeps,
             1e3 * wall / frames as f64,
-            1e3 * moving / frames as f64,
+            1e3 * centring / frames as f64,
             20.0 / wall
         );
     }
