@@ -285,6 +285,7 @@ impl Domain {
             anchor: center,
             lattice_origin: center - region.foot.as_dvec2(),
             center,
+            target: center,
             wind: self.wind,
             wall: self.cfg.wall,
             layout: self.cfg.ghost_layout,
@@ -397,6 +398,13 @@ impl Domain {
 
     /// Moves the simulated region so that it is centred on world (x, y); the
     /// aircraft flies on and the particles recycle through the ring.
+    ///
+    /// A move shorter than half a particle spacing along both axes (a
+    /// frame's flight) takes effect with the next substep, in that substep's
+    /// own set exchange, so that following an aircraft at the frame rate
+    /// costs no more than standing still; until then samples come from the
+    /// region where it was, less than half a spacing away. A longer move
+    /// (and in 2D any change of y, another slice) takes effect at once.
     pub fn set_center(&mut self, x: f64, y: f64) -> Result<()> {
         finite("x", x)?;
         finite("y", y)?;
@@ -406,7 +414,7 @@ impl Domain {
             )));
         }
         let sim = self.sim.as_mut().ok_or_else(no_terrain)?;
-        self.pool.install(|| sim.move_center(DVec2::new(x, y)));
+        self.pool.install(|| sim.request_center(DVec2::new(x, y)));
         Ok(())
     }
 
@@ -420,7 +428,8 @@ impl Domain {
         Ok(sim.column().place(Vec2::new(p.x, p.y)).top as f64)
     }
 
-    /// Domain centre, world (x, y).
+    /// Domain centre, world (x, y): where the region is now, which a short
+    /// move reaches with the next substep ([`Domain::set_center`]).
     pub fn center(&self) -> Option<DVec2> {
         self.sim.as_ref().map(|s| s.center)
     }

@@ -271,3 +271,79 @@ fn moving(solver: Solver, boundary_layer: bool) {
         100.0 * worst
     );
 }
+
+/// A move shorter than half a spacing along both axes (an aircraft's frame)
+/// waits for the next substep, whose set exchange takes it up: `set_center`
+/// alone changes no particle and leaves the region where it was, the substep
+/// after it puts the centre there, and a longer move takes effect at once.
+/// Following an aircraft at 30 m/s in 120 Hz frames (0.25 m a frame, the
+/// spacing 10 m) so, the sets keep their count and mass exactly, every id
+/// once, and the region is never more than half a spacing behind.
+#[test]
+fn short_moves_are_taken_up_by_the_next_substep() {
+    for solver in [Solver::Wcsph, Solver::Dfsph] {
+        let mut d = small_domain(solver, false);
+        d.set_global_wind(Vec3::new(8.0, -5.0, 0.0)).unwrap();
+        d.substep(1.0).unwrap();
+        let c0 = d.center().unwrap();
+        let before = state_bits(&d);
+        d.set_center(c0.x + 4.9, c0.y - 4.9).unwrap();
+        assert_eq!(
+            d.center().unwrap(),
+            c0,
+            "{solver:?}: a short move took effect at once"
+        );
+        assert!(
+            state_bits(&d) == before,
+            "{solver:?}: a short move changed particles"
+        );
+        d.substep(1.0).unwrap();
+        assert_eq!(
+            d.center().unwrap(),
+            glam::DVec2::new(c0.x + 4.9, c0.y - 4.9)
+        );
+        d.set_center(c0.x + 4.9 + 5.0, c0.y).unwrap();
+        assert_eq!(d.center().unwrap(), glam::DVec2::new(c0.x + 9.9, c0.y));
+
+        let s0 = d.stats();
+        let (n0, m0) = (moving_count(&s0), s0.total_mass_kg);
+        let start = d.center().unwrap();
+        let (mut taken, mut waited) = (0, 0);
+        for k in 1..=360 {
+            let f = k as f64 * 0.25 / std::f64::consts::SQRT_2;
+            let target = glam::DVec2::new(start.x + f, start.y + f);
+            d.set_center(target.x, target.y).unwrap();
+            d.step(1.0 / 120.0).unwrap();
+            let s = d.stats();
+            assert_eq!(moving_count(&s), n0, "{solver:?}, frame {k}");
+            assert_mass(&s, m0);
+            let lag = target - d.center().unwrap();
+            if s.substeps_last > 0 {
+                taken += 1;
+                assert_eq!(
+                    lag,
+                    glam::DVec2::ZERO,
+                    "{solver:?}, frame {k}: a substep left the move"
+                );
+            } else {
+                assert!(
+                    lag.x.abs() < 5.0 && lag.y.abs() < 5.0,
+                    "{solver:?}, frame {k}: {lag}"
+                );
+                waited += usize::from(lag != glam::DVec2::ZERO);
+            }
+            assert!(
+                min_clearance(&d) > 0.0,
+                "{solver:?}, frame {k}: below the terrain"
+            );
+        }
+        assert_ids_once(&d, n0 as usize);
+        // Both ways were taken: moves that waited for a substep, and
+        // substeps that took them up.
+        assert!(
+            taken > 0 && waited > 0,
+            "{solver:?}: {taken} frames with a substep, {waited} waited"
+        );
+        println!("{solver:?}: 360 frames, {taken} with a substep, {waited} with the move waiting");
+    }
+}

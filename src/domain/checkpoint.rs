@@ -4,8 +4,9 @@
 //!
 //! The state is what the substeps change: the particles (position, velocity,
 //! set, the pool's included, identity, stored height, density, frozen
-//! pressure and, for DFSPH, the warm start of the pressure solve), the region's place and the thresholds' phase, the
-//! global wind, the clock and the substep counters. What the configuration
+//! pressure and, for DFSPH, the warm start of the pressure solve), the
+//! region's place and the centre a short move asked for, the thresholds'
+//! phase, the global wind, the clock and the substep counters. What the configuration
 //! and the terrain determine (the ghost lattice, the lattice's calibration)
 //! is rebuilt by the domain that takes the state, so that domain must be made
 //! with the same configuration (the thread count aside) and the same terrain;
@@ -19,7 +20,7 @@ use glam::{DVec2, Vec3};
 use std::io::{Read, Write};
 
 const MAGIC: &[u8; 8] = b"WSPHSTAT";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// FNV-1a, 64 bit: a fingerprint, not a cryptographic hash.
 struct Fnv(u64);
@@ -81,6 +82,7 @@ impl Domain {
             sim.anchor,
             sim.lattice_origin,
             sim.center,
+            sim.target,
             sim.travel,
             sim.wind_travel,
         ] {
@@ -147,7 +149,7 @@ impl Domain {
         let substeps_total = r.u64()?;
         let substeps_last = r.u32()?;
         let wind = r.vec3()?;
-        let mut places = [DVec2::ZERO; 5];
+        let mut places = [DVec2::ZERO; 6];
         for p in &mut places {
             *p = DVec2::new(r.f64()?, r.f64()?);
         }
@@ -229,6 +231,7 @@ impl Domain {
             sim.anchor,
             sim.lattice_origin,
             sim.center,
+            sim.target,
             sim.travel,
             sim.wind_travel,
         ] = places;

@@ -503,6 +503,10 @@ pub unsafe extern "C" fn wsph_domain_set_global_wind(
 }
 
 /// Moves the simulated region so that it is centred on world (x, y), m.
+/// A move shorter than half `particle_spacing_m` along both axes (a frame's
+/// flight) takes effect with the next substep, so that following an aircraft
+/// every frame costs no more than standing still; until then samples come
+/// from the region where it was. A longer move takes effect at once.
 ///
 /// # Safety
 /// `d` must be a live domain.

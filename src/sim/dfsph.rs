@@ -82,7 +82,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     // 9. Frozen sets move with the global wind at their stored height above ground.
     let (moved, ok) = wcsph::advect_frozen(sim, dt as f32);
     finite &= ok;
-    // 10. Set changes at the inflow threshold; wrap at the footprint's edge.
+    // 10. Set changes at the inflow threshold; wrap at the footprint's edge;
+    //     a move of the centre left to this substep is taken up with them.
+    let moved = sim.follow_target(moved);
     sim.exchange_sets(moved);
     // 11. Sort by cell and rebuild the neighbour grid for the new positions.
     sim.fluid.sort(sim.params.kernels.h, sim.region.dim);

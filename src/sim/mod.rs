@@ -65,8 +65,12 @@ pub(crate) struct Sim {
     pub anchor: DVec2,
     /// World position of the column origin of the ghost lattice.
     pub lattice_origin: DVec2,
-    /// Domain centre, world.
+    /// Domain centre, world: where the region is.
     pub center: DVec2,
+    /// The centre [`Sim::request_center`] asked for, world: `center` but for
+    /// a move too short to be worth a set exchange of its own, which the
+    /// next substep's takes up.
+    pub target: DVec2,
     /// Global wind, m/s, ENU (y is 0 in 2D).
     pub wind: Vec3,
     pub wall: crate::config::Wall,
@@ -274,14 +278,59 @@ impl Sim {
         self.ghosts.lay(&column, &self.region, spec);
     }
 
-    /// Moves the centre; particles change set and wrap as when the flow moves
-    /// them, keeping their height above ground.
+    /// Asks for the region to be centred on world `center`. A move shorter
+    /// than half a spacing along both axes (an aircraft's frame: 0.25 m at
+    /// 30 m/s and 120 Hz) is left to the next substep, whose set exchange
+    /// and sort take it up with the flow's own ([`Sim::follow_target`]);
+    /// every frame's move costs a set exchange and a sort otherwise, more
+    /// than the substeps at 120 Hz. A longer one, and in 2D another slice,
+    /// moves the region at once.
+    pub fn request_center(&mut self, center: DVec2) {
+        self.target = center;
+        let off = center - self.center;
+        let half = 0.5 * self.region.dx as f64;
+        let slice = self.two_d() && center.y != self.anchor.y;
+        if slice || off.x.abs() >= half || off.y.abs() >= half {
+            self.move_center(center);
+        }
+    }
+
+    /// Moves the centre at once; particles change set and wrap as when the
+    /// flow moves them, keeping their height above ground.
     pub fn move_center(&mut self, center: DVec2) {
+        self.target = center;
+        let Some((motion, rebased)) = self.shift_center(Motion::none(self)) else {
+            return;
+        };
+        let wrapped = self.exchange_sets(motion);
+        // A small move usually wraps nobody: the neighbour grid still
+        // holds, and the sort is skipped.
+        if wrapped || rebased {
+            self.fluid.sort(self.params.kernels.h, self.region.dim);
+        }
+    }
+
+    /// A substep's frozen-set `motion` with the move to [`Sim::target`]
+    /// added, for the substep's set exchange (which its sort follows).
+    pub fn follow_target(&mut self, motion: Motion) -> Motion {
+        if self.target == self.center {
+            return motion;
+        }
+        match self.shift_center(motion) {
+            Some((motion, _)) => motion,
+            None => Motion::none(self),
+        }
+    }
+
+    /// Puts the centre at [`Sim::target`] and lays what depends on it; the
+    /// particles' set exchange is the caller's. Returns `motion` in the
+    /// frame the particles are in now, and whether that frame was rebased;
+    /// `None` when the region was laid anew (in 2D, another slice).
+    fn shift_center(&mut self, motion: Motion) -> Option<(Motion, bool)> {
+        let center = self.target;
+        let moved = center - self.center;
         // The thresholds keep their place relative to the lattice, which the
         // region now moves over.
-        let old_center = self.center_local();
-        let old = (self.travel, self.wind_travel);
-        let moved = center - self.center;
         self.travel -= if self.two_d() {
             DVec2::new(moved.x, 0.0)
         } else {
@@ -317,23 +366,17 @@ impl Sim {
                 Some(self.anchor.y),
             );
             self.fill();
-            return;
+            return None;
         }
         self.supply = self.inflow_supply();
-        let motion = Motion {
-            advected: Vec2::ZERO,
-            old_center: old_center - shift,
-            old_travel: old,
-        };
-        let wrapped = self.exchange_sets(motion);
         self.relay_ghosts();
         self.deepest = self.footprint_deepest();
         self.drive_factor = self.region_drive_factor();
-        // A small move (an aircraft's frame) usually wraps nobody: the
-        // neighbour grid still holds, and the sort is skipped.
-        if wrapped || rebase {
-            self.fluid.sort(self.params.kernels.h, self.region.dim);
-        }
+        let motion = Motion {
+            old_center: motion.old_center - shift,
+            ..motion
+        };
+        Some((motion, rebase))
     }
 
     /// The speed at which the ring's lattice moves, over the global wind's:

@@ -82,7 +82,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     finite &= ok;
     // 8. Set changes at the inflow threshold; wrap at the footprint's edge;
     //    the ring's columns park what lies above their top and take from
-    //    the pool what they need below it.
+    //    the pool what they need below it; a move of the centre left to
+    //    this substep is taken up with the flow's.
+    let moved = sim.follow_target(moved);
     sim.exchange_sets(moved);
     // 9. Sort by cell and rebuild the neighbour grid for the new positions.
     sim.fluid.sort(sim.params.kernels.h, sim.region.dim);
