@@ -97,17 +97,19 @@ fn a_state_that_does_not_fit_is_refused_and_changes_nothing() {
     longer.push(0);
     refused(&mut b, &longer, "follow its end");
     // The first particle's set: after the header (8 + 4 + 8 + 8), the clock
-    // (8 + 8 + 8 + 4), the wind (12), five places (80), the next substep (8),
-    // the iterations (8), the count (8), positions and velocities (24 n).
+    // (8 + 8 + 8 + 4), the wind (12), six places (96), the next substep (8),
+    // the iterations (8), the count (8): 188 bytes; then positions and
+    // velocities (24 n), the sets (n) and the identities (4 n).
     let n = b.particles().unwrap().pos.len();
+    let head = 188;
     let mut bad_set = saved.clone();
-    bad_set[192 + 24 * n] = 7;
+    bad_set[head + 24 * n] = 7;
     refused(&mut b, &bad_set, "set is 7");
     let mut nan = saved.clone();
-    nan[192..196].copy_from_slice(&f32::NAN.to_le_bytes());
+    nan[head..head + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     refused(&mut b, &nan, "non-finite");
     let mut twin = saved.clone();
-    let ids = 193 + 25 * n;
+    let ids = head + 25 * n;
     let first_id: [u8; 4] = twin[ids..ids + 4].try_into().unwrap();
     twin[ids + 4..ids + 8].copy_from_slice(&first_id);
     refused(&mut b, &twin, "repeated");
@@ -127,4 +129,32 @@ fn a_state_that_does_not_fit_is_refused_and_changes_nothing() {
     let mut bare = Domain::new(config(Solver::Wcsph, 2)).unwrap();
     let e = bare.restore_state(&mut saved.as_slice()).unwrap_err();
     assert_eq!(e.kind, ErrorKind::NoTerrain);
+}
+
+/// A move of the centre too short to take effect at once (under half a
+/// spacing) is part of the state: the restored domain takes it up with its
+/// next substep, as the saved one does, to the bit.
+#[test]
+fn a_pending_short_move_is_saved_and_taken_up() {
+    let mut a = fresh(config(Solver::Wcsph, 2), ridge_terrain(false));
+    for _ in 0..20 {
+        a.substep(1.0).unwrap();
+    }
+    let c = a.center().unwrap();
+    a.set_center(c.x + 6.0, c.y - 3.0).unwrap();
+    assert_eq!(a.center().unwrap(), c, "the move took effect at once");
+    let mut saved = Vec::new();
+    a.save_state(&mut saved).unwrap();
+    let mut b = fresh(config(Solver::Wcsph, 1), ridge_terrain(false));
+    b.restore_state(&mut saved.as_slice()).unwrap();
+    for d in [&mut a, &mut b] {
+        for _ in 0..20 {
+            d.substep(1.0).unwrap();
+        }
+        assert_eq!(d.center().unwrap(), glam::DVec2::new(c.x + 6.0, c.y - 3.0));
+    }
+    assert!(
+        state_bits(&a) == state_bits(&b),
+        "the restored domain differs"
+    );
 }
