@@ -6,12 +6,12 @@
 //! set, the pool's included, identity, stored height, density, frozen
 //! pressure and, for DFSPH, the warm start of the pressure solve), the
 //! region's place and the centre a short move asked for, the thresholds'
-//! phase, the global wind, the clock and the substep counters. What the configuration
-//! and the terrain determine (the ghost lattice, the lattice's calibration)
-//! is rebuilt by the domain that takes the state, so that domain must be made
-//! with the same configuration (the thread count aside) and the same terrain;
-//! both are checked by fingerprint. The format is little-endian binary,
-//! versioned by its header.
+//! phase, the global wind, the clock and the substep counters. What the
+//! configuration and the terrain determine (the ghost lattice, the lattice's
+//! calibration) is rebuilt by the domain that takes the state, so that
+//! domain must be made with the same configuration (the thread count aside)
+//! and the same terrain; both are checked by fingerprint. The format is
+//! little-endian binary, versioned by its header.
 
 use super::Domain;
 use crate::error::{Error, ErrorKind, Result};

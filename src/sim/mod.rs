@@ -291,14 +291,13 @@ impl Sim {
         let half = 0.5 * self.region.dx as f64;
         let slice = self.two_d() && center.y != self.anchor.y;
         if slice || off.x.abs() >= half || off.y.abs() >= half {
-            self.move_center(center);
+            self.move_center();
         }
     }
 
-    /// Moves the centre at once; particles change set and wrap as when the
-    /// flow moves them, keeping their height above ground.
-    pub fn move_center(&mut self, center: DVec2) {
-        self.target = center;
+    /// Moves the centre to [`Sim::target`] at once; particles change set and
+    /// wrap as when the flow moves them, keeping their height above ground.
+    fn move_center(&mut self) {
         let Some((motion, rebased)) = self.shift_center(Motion::none(self)) else {
             return;
         };
