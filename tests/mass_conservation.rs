@@ -191,6 +191,8 @@ fn every_direction(solver: Solver, boundary_layer: bool, substeps: usize) {
 /// Over flat ground every column holds the same layers, entries and exits
 /// pair up, and the SPH count varies by less than 2% (particles cross the
 /// threshold one by one, each at its own offset, as the flow carries them).
+/// 3200 substeps, 49 s of flow: a pool without reserve ran dry after 18 s in
+/// the diagonal wind, and the count fell by 4% after 33 s.
 #[test]
 fn over_flat_ground_the_sph_count_is_steady() {
     for k in [0, 1, 3] {
@@ -207,7 +209,7 @@ fn over_flat_ground_the_sph_count_is_steady() {
             .unwrap();
         let sph0 = d.stats().sph_particles as f64;
         let (mut lo, mut hi) = (sph0, sph0);
-        for _ in 0..2000 {
+        for _ in 0..3200 {
             d.substep(1.0).unwrap();
             let n = d.stats().sph_particles as f64;
             lo = lo.min(n);

@@ -792,9 +792,18 @@ impl Motion {
 
 /// Fluid layers each column holds, the pool included: those of the deepest
 /// column of the terrain (sampled on its grid, at most 10⁶ points; in 2D
-/// along the slice), and one more for the places between the samples unless
-/// the ground is flat; at most [`MAX_POOL_LAYERS`] times the flat ground's,
-/// at least that.
+/// along the slice), and one more, for the places between the samples and
+/// as the pool's reserve; at most [`MAX_POOL_LAYERS`] times the flat
+/// ground's, at least that.
+///
+/// Why the layer over flat ground too: without it the columns held exactly
+/// their layers, a case no other terrain meets, and in a diagonal wind
+/// (`tests/mass_conservation.rs`, 12 m/s toward 45°, 10 m spacing) the pool
+/// ran dry after 18 s of flow; the ring's count then swung from 1430 to 1594
+/// around its lattice's 1560, its columns came in short, and after 25–34 s
+/// the region's densities fell 12% under rest, the fastest particle at
+/// 20 m/s and the SPH count 4% low. With it the ring holds its 1560 and the
+/// pool its 256 over 79 s of flow.
 pub(crate) fn column_capacity(
     ground: &HeightField,
     top: &ColumnTop,
@@ -819,9 +828,7 @@ pub(crate) fn column_capacity(
         }
     }
     let ratio = region.column_top() as f64 / top.depth();
-    let (lo, hi) = ground.height_range();
-    let margin = usize::from(hi > lo);
-    let layers = (deepest * ratio / region.dx as f64 + 0.5).floor() as usize + margin;
+    let layers = (deepest * ratio / region.dx as f64 + 0.5).floor() as usize + 1;
     layers.clamp(region.layers, MAX_POOL_LAYERS * region.layers)
 }
 
