@@ -36,6 +36,7 @@ struct Run {
     preset: Preset,
     smoothing: Option<f64>,
     solver: Option<Solver>,
+    cfl: Option<f64>,
 }
 
 fn runs() -> Vec<Run> {
@@ -45,6 +46,11 @@ fn runs() -> Vec<Run> {
         preset,
         smoothing,
         solver,
+        cfl: None,
+    };
+    let courant = |scene, label, preset, solver, cfl| Run {
+        cfl: Some(cfl),
+        ..run(scene, label, preset, None, solver)
     };
     use Preset::*;
     use Scene::*;
@@ -52,7 +58,17 @@ fn runs() -> Vec<Run> {
         run(Hemisphere, "Fast", Fast, None, None),
         run(Hemisphere, "Fast, h/Δ 2.5", Fast, Some(2.5), None),
         run(Hemisphere, "Fast, DFSPH", Fast, None, Some(Solver::Dfsph)),
+        courant(
+            Hemisphere,
+            "Fast, DFSPH, CFL 0.4",
+            Fast,
+            Some(Solver::Dfsph),
+            0.4,
+        ),
+        courant(Hemisphere, "Fast, CFL 0.4", Fast, None, 0.4),
         run(Hemisphere, "Balanced", Balanced, None, None),
+        courant(Hemisphere, "Balanced, CFL 0.4", Balanced, None, 0.4),
+        courant(Hemisphere, "Balanced, CFL 0.5", Balanced, None, 0.5),
         run(Hemisphere, "Balanced, h/Δ 2.5", Balanced, Some(2.5), None),
         run(
             Hemisphere,
@@ -61,14 +77,32 @@ fn runs() -> Vec<Run> {
             None,
             Some(Solver::Dfsph),
         ),
+        courant(
+            Hemisphere,
+            "Balanced, DFSPH, CFL 0.4",
+            Balanced,
+            Some(Solver::Dfsph),
+            0.4,
+        ),
         run(Hemisphere, "Accurate, h/Δ 2", Accurate, Some(2.0), None),
         run(Hemisphere, "Accurate", Accurate, None, None),
         run(Pine, REFERENCE, Accurate, None, None),
         run(Pine, "Accurate, h/Δ 2", Accurate, Some(2.0), None),
         run(Pine, "Fast", Fast, None, None),
         run(Pine, "Fast, DFSPH", Fast, None, Some(Solver::Dfsph)),
+        courant(Pine, "Fast, DFSPH, CFL 0.4", Fast, Some(Solver::Dfsph), 0.4),
+        courant(Pine, "Fast, CFL 0.4", Fast, None, 0.4),
         run(Pine, "Balanced", Balanced, None, None),
+        courant(Pine, "Balanced, CFL 0.4", Balanced, None, 0.4),
+        courant(Pine, "Balanced, CFL 0.5", Balanced, None, 0.5),
         run(Pine, "Balanced, DFSPH", Balanced, None, Some(Solver::Dfsph)),
+        courant(
+            Pine,
+            "Balanced, DFSPH, CFL 0.4",
+            Balanced,
+            Some(Solver::Dfsph),
+            0.4,
+        ),
     ]
 }
 
@@ -86,6 +120,9 @@ fn config(r: &Run, threads: u32) -> Config {
     }
     if let Some(s) = r.solver {
         cfg.solver = s;
+    }
+    if let Some(c) = r.cfl {
+        cfg.cfl = c;
     }
     cfg.threads = threads;
     match r.scene {
@@ -301,7 +338,8 @@ pub fn report(path: &str, machine: &str) {
            preset and sets only what the scene needs: its extent and column, and \
            `max_wind_mps` (the scene's strongest wind, as a user would; it sets WCSPH's \
            sound speed and DFSPH's viscosity). Rows with an override in their label (a \
-           smoothing ratio, a solver) are the candidates measured to choose the presets; \
+           smoothing ratio, a solver, a Courant number) are the candidates measured to \
+           choose the presets; \
            a label that names a commit is a row measured on that commit's code, not \
            re-run. Cost: wall seconds per simulated second, ";
     md += machine;
