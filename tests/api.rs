@@ -452,7 +452,9 @@ fn batch_samples_equal_single_samples() {
 
 /// Frame-sized moves of the centre skip the neighbour sort unless a particle
 /// wrapped: after each of many small moves (wraps among them) the grid still
-/// finds exactly the neighbours a brute-force search finds.
+/// finds exactly the neighbours a brute-force search finds. Parked particles
+/// (the pool) are outside every neighbour search, the brute force's too:
+/// they lie at their column's lattice places above its top, among the lid's.
 #[test]
 fn small_moves_keep_the_neighbour_grid_exact() {
     let mut d = still(Dim::Three, 8);
@@ -471,7 +473,8 @@ fn small_moves_keep_the_neighbour_grid_exact() {
             total += p
                 .pos
                 .iter()
-                .filter(|&&xj| (xi - xj).length_squared() < h * h)
+                .zip(p.set)
+                .filter(|&(&xj, &s)| s != Set::Parked && (xi - xj).length_squared() < h * h)
                 .count()
                 - 1;
             total += g
