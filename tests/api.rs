@@ -454,7 +454,8 @@ fn batch_samples_equal_single_samples() {
 /// wrapped: after each of many small moves (wraps among them) the grid still
 /// finds exactly the neighbours a brute-force search finds. Parked particles
 /// (the pool) are outside every neighbour search, the brute force's too:
-/// they lie at their column's lattice places above its top, among the lid's.
+/// they keep a place in their column (over flat ground, the lattice's places
+/// above the top, among the lid's), within reach of fluid particles.
 #[test]
 fn small_moves_keep_the_neighbour_grid_exact() {
     let mut d = still(Dim::Three, 8);
