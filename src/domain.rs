@@ -294,6 +294,7 @@ impl Domain {
             next_dt: 0.0,
             iterations: [0; 2],
             lattice_calibration: Vec::new(),
+            places: Default::default(),
         };
         self.pool.install(|| sim.fill());
         self.sim = Some(sim);
@@ -558,11 +559,12 @@ impl Domain {
     }
 
     /// Heap memory of the particle sets (fluid, ring, lid and ghosts, with
-    /// their neighbour grids and scratch), bytes; the terrain is not counted.
+    /// their neighbour grids, scratch and the frozen columns' places), bytes;
+    /// the terrain is not counted.
     pub fn particle_heap_bytes(&self) -> usize {
-        self.sim
-            .as_ref()
-            .map_or(0, |s| s.fluid.heap_bytes() + s.ghosts.heap_bytes())
+        self.sim.as_ref().map_or(0, |s| {
+            s.fluid.heap_bytes() + s.ghosts.heap_bytes() + s.places.heap_bytes()
+        })
     }
 
     /// DFSPH: the corrections the divergence and the pressure solve took in

@@ -33,6 +33,8 @@ use crate::boundary::Region;
 use crate::sph::Params;
 use crate::terrain::{ColumnTop, HeightField};
 use glam::{DVec2, Vec2, Vec3};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// The geometry and the undisturbed flow of the column, in the particles'
 /// frame (positions relative to `anchor`, z absolute).
@@ -63,6 +65,13 @@ pub struct Place {
 }
 
 impl Place {
+    const NONE: Place = Place {
+        ground: 0.0,
+        ground_gradient: Vec2::ZERO,
+        top: 0.0,
+        top_gradient: Vec2::ZERO,
+    };
+
     /// The geometric depth, top − ground.
     #[inline]
     pub fn depth(&self) -> f32 {
@@ -105,6 +114,15 @@ impl Column<'_> {
             ground_gradient: Vec2::new(gx as f32, gy as f32),
             top: t as f32,
             top_gradient: Vec2::new(tx as f32, ty as f32),
+        }
+    }
+
+    /// [`Column::place`] at local `p`, from `table` where it holds `p`.
+    #[inline]
+    pub fn place_in(&self, table: &PlaceTable, p: Vec2) -> Place {
+        match table.get(self.anchor, p) {
+            Some(at) => at,
+            None => self.place(p),
         }
     }
 
@@ -240,5 +258,209 @@ impl Column<'_> {
         let f = self.params.wind_factor(height);
         let (ux, uy) = (wind.x * f, wind.y * f);
         -self.params.rho0 * (ux * (v.x - ux) + uy * (v.y - uy))
+    }
+}
+
+/// Places ([`Column::place`]) that the frozen particles of one column share.
+///
+/// Without the boundary layer a ring column's particles and the lid's over
+/// it move by the same step and keep one horizontal position to the bit, so
+/// one place serves them all: the table holds, per lattice cell of the
+/// footprint, the place at one frozen particle's position, and a particle at
+/// exactly that position (in the same frame) reads it instead of computing
+/// its own: the same arithmetic on the same values, so no state changes.
+/// Built as the frozen sets advance, it serves their places until the next
+/// advance; a particle moved since (a wrap, a new frame) misses and computes.
+///
+/// Why: a ring column holds its layers and the lid's (some 18 particles on
+/// `pine` at FAST), and each computed the same place up to four times a
+/// substep (its height, the open boundary, the lid's slip, its advance).
+#[derive(Debug, Default)]
+pub struct PlaceTable {
+    /// The frame the places are in; `None` when the table holds nothing.
+    anchor: Option<DVec2>,
+    /// Local position of cell (0, 0)'s corner.
+    origin: Vec2,
+    inv_cell: f32,
+    n: [usize; 2],
+    /// While building: the lowest index of the particles in each cell.
+    claim: Vec<AtomicU32>,
+    /// The position each cell's place is at (NaN where none).
+    xy: Vec<Vec2>,
+    at: Vec<Place>,
+}
+
+impl PlaceTable {
+    /// Starts a table over `region`'s footprint around local `center`, in
+    /// the frame of `anchor`, with cells of one spacing and one of margin
+    /// on every side (a column wraps once it is past the footprint's edge).
+    pub fn begin(&mut self, region: &Region, center: Vec2, anchor: DVec2) {
+        let dx = region.dx;
+        let two_d = region.dim == crate::config::Dim::Two;
+        self.origin = center - region.foot - Vec2::splat(dx);
+        if two_d {
+            self.origin.y = -0.5 * dx;
+        }
+        self.inv_cell = 1.0 / dx;
+        self.n = [
+            region.columns[0] + 2,
+            if two_d { 1 } else { region.columns[1] + 2 },
+        ];
+        let cells = self.n[0] * self.n[1];
+        self.claim.resize_with(cells, AtomicU32::default);
+        self.xy.resize(cells, Vec2::NAN);
+        self.at.resize(cells, Place::NONE);
+        self.claim
+            .par_iter()
+            .for_each(|c| c.store(u32::MAX, Ordering::Relaxed));
+        self.anchor = Some(anchor);
+    }
+
+    /// Particle `i` will be at `p`: the cell's place is to be the lowest
+    /// index's, whatever the threads' order.
+    #[inline]
+    pub fn claim(&self, p: Vec2, i: usize) {
+        if let Some(c) = self.cell(p) {
+            self.claim[c].fetch_min(i as u32, Ordering::Relaxed);
+        }
+    }
+
+    /// Computes each claimed cell's place at its particle's position
+    /// (`xy_of` of the index that claimed it).
+    pub fn finish(&mut self, column: &Column, xy_of: impl Fn(usize) -> Vec2 + Sync) {
+        (&self.claim, &mut self.xy, &mut self.at)
+            .into_par_iter()
+            .for_each(|(claim, xy, at)| {
+                let i = claim.load(Ordering::Relaxed);
+                if i == u32::MAX {
+                    *xy = Vec2::NAN;
+                } else {
+                    *xy = xy_of(i as usize);
+                    *at = column.place(*xy);
+                }
+            });
+    }
+
+    /// Holds nothing until the next [`PlaceTable::begin`].
+    pub fn clear(&mut self) {
+        self.anchor = None;
+    }
+
+    /// The place at local `p` in the frame of `anchor`, where the table
+    /// holds that position exactly.
+    #[inline]
+    pub fn get(&self, anchor: DVec2, p: Vec2) -> Option<Place> {
+        if self.anchor != Some(anchor) {
+            return None;
+        }
+        let c = self.cell(p)?;
+        let xy = self.xy[c];
+        (xy.x.to_bits() == p.x.to_bits() && xy.y.to_bits() == p.y.to_bits()).then(|| self.at[c])
+    }
+
+    /// Heap memory held, bytes.
+    pub fn heap_bytes(&self) -> usize {
+        self.claim.capacity() * std::mem::size_of::<AtomicU32>()
+            + self.xy.capacity() * std::mem::size_of::<Vec2>()
+            + self.at.capacity() * std::mem::size_of::<Place>()
+    }
+
+    #[inline]
+    fn cell(&self, p: Vec2) -> Option<usize> {
+        let f = (p - self.origin) * self.inv_cell;
+        // Negative and NaN fail the tests; `as usize` then floors.
+        if !(f.x >= 0.0 && f.y >= 0.0) {
+            return None;
+        }
+        let (i, j) = (f.x as usize, f.y as usize);
+        (i < self.n[0] && j < self.n[1]).then(|| j * self.n[0] + i)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    fn same(a: &Place, b: &Place) -> bool {
+        let bits = |p: &Place| {
+            [
+                p.ground,
+                p.ground_gradient.x,
+                p.ground_gradient.y,
+                p.top,
+                p.top_gradient.x,
+                p.top_gradient.y,
+            ]
+            .map(f32::to_bits)
+        };
+        bits(a) == bits(b)
+    }
+
+    /// The table gives back, to the bit, the place computed at a claimed
+    /// position, and nothing for any other position, another frame, or
+    /// after it is cleared; of two particles in one cell the lower index's
+    /// position is the one held, whatever order they claimed in.
+    #[test]
+    fn the_place_table_holds_exactly_the_claimed_places() {
+        let mut cfg = Config::default();
+        cfg.particle_spacing_m = 20.0;
+        cfg.half_extent_x_m = 200.0;
+        cfg.half_extent_y_m = 200.0;
+        let ground = HeightField::from_fn(201, 201, 10.0, -1000.0, -1000.0, |x, y| {
+            80.0 * (-(x * x + y * y) / (2.0 * 150.0f64.powi(2))).exp()
+        })
+        .unwrap();
+        let top = ColumnTop::new(&ground, cfg.height_m, cfg.particle_spacing_m, None);
+        let region = Region::new(&cfg);
+        let (anchor, center) = (DVec2::new(30.0, -20.0), Vec2::new(3.0, 4.0));
+        let column = Column {
+            ground: &ground,
+            top: &top,
+            anchor,
+            two_d: false,
+            params: Params::new(&cfg),
+            mass_ratio: 1.0,
+            supply: 1.0,
+            region,
+            center,
+        };
+        // A moved lattice of columns, each held by several particles, and
+        // in one cell a second position held by a higher index only.
+        let phase = Vec2::new(7.3, -2.9);
+        let mut xy: Vec<Vec2> = Vec::new();
+        for xy0 in region.column_centres() {
+            for _ in 0..3 {
+                xy.push(xy0 + center + phase);
+            }
+        }
+        let odd = xy[0] + Vec2::new(0.25, 0.0);
+        xy.push(odd);
+        xy.push(Vec2::new(1e6, 0.0));
+        xy.push(Vec2::NAN);
+        let mut table = PlaceTable::default();
+        table.begin(&region, center, anchor);
+        // In reverse: the lowest index must win, not the first to claim.
+        for i in (0..xy.len()).rev() {
+            table.claim(xy[i], i);
+        }
+        table.finish(&column, |i| xy[i]);
+        for (i, &p) in xy.iter().enumerate().take(xy.len() - 4) {
+            let held = table.get(anchor, p).unwrap_or_else(|| panic!("{i}: {p}"));
+            assert!(same(&held, &column.place(p)), "{i}: {held:?}");
+            assert!(same(&column.place_in(&table, p), &column.place(p)));
+            let off = Vec2::new(f32::from_bits(p.x.to_bits() + 1), p.y);
+            assert!(table.get(anchor, off).is_none(), "{i}: one ulp off");
+            assert!(
+                table.get(anchor + DVec2::X, p).is_none(),
+                "{i}: another frame"
+            );
+        }
+        for p in [odd, Vec2::new(1e6, 0.0), Vec2::NAN] {
+            assert!(table.get(anchor, p).is_none(), "{p}");
+        }
+        assert!(same(&column.place_in(&table, odd), &column.place(odd)));
+        table.clear();
+        assert!(table.get(anchor, xy[0]).is_none());
     }
 }

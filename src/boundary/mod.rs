@@ -6,6 +6,6 @@ pub mod column;
 pub mod ghost;
 pub mod inflow;
 
-pub use column::{Column, Place};
+pub use column::{Column, Place, PlaceTable};
 pub use ghost::{Ghosts, LayoutSpec};
 pub use inflow::{characteristic_pressure, Region};

@@ -244,6 +244,7 @@ impl Domain {
         f.frozen_pressure = frozen_pressure;
         f.pressure_rate = pressure_rate;
         f.resize_work(&sim.params);
+        sim.places.clear();
         self.pool.install(|| {
             if let Some(y) = sim.top.slice_y() {
                 if y != sim.anchor.y {

@@ -11,7 +11,7 @@
 //! lattice spacings when the centre strays more than [`REBASE_DISTANCE_M`]
 //! from it.
 
-use crate::boundary::{Column, Ghosts, LayoutSpec, Place, Region};
+use crate::boundary::{Column, Ghosts, LayoutSpec, Place, PlaceTable, Region};
 use crate::config::Dim;
 use crate::sph::{Fluid, Params, Set};
 use crate::terrain::{ColumnTop, HeightField};
@@ -92,6 +92,9 @@ pub(crate) struct Sim {
     /// over the mean density sum of the layer's SPH particles there (see
     /// [`crate::sim::wcsph::hydrostatic`]).
     pub lattice_calibration: Vec<(f32, f32)>,
+    /// The frozen columns' places, built as the frozen sets advance
+    /// (`wcsph::advect_frozen`) and read until the next advance.
+    pub places: PlaceTable,
 }
 
 impl Sim {
@@ -149,6 +152,8 @@ impl Sim {
         // The lattice is laid at phase zero: so are the thresholds.
         self.travel = DVec2::ZERO;
         self.wind_travel = DVec2::ZERO;
+        // The top may be another (a 2D slice laid anew).
+        self.places.clear();
         self.supply = self.inflow_supply();
         let c = self.center_local();
         let region = self.region;
@@ -533,6 +538,7 @@ impl Sim {
                 }
             });
         }
+        let places = &self.places;
         let f = &mut self.fluid;
         let crowded = &f.crowded;
         let changed = (
@@ -621,7 +627,7 @@ impl Sim {
                     // Parked once its column is shallower than its height;
                     // a lattice particle that the air leaving the region
                     // has caught up with, too.
-                    let at = column.place(xy);
+                    let at = column.place_in(places, xy);
                     if crowded[i] == CROWDED_BY_OUTFLOW || *agl >= column.mass_depth(&at) {
                         *set = Set::Parked;
                         true

@@ -57,10 +57,9 @@ pub(crate) fn substep(sim: &mut Sim, max_dt: f64) -> Outcome {
     pressure(sim);
     // 2b. Open boundary: frozen particles within reach of the SPH set take
     //     the pressure that lets sound leave the region (non-reflecting).
-    open_boundary(sim);
     // 2c. Without the boundary layer the lid slips along the top: it carries
-    //     its SPH neighbours' tangential velocity.
-    slip_lid(sim);
+    //     its SPH neighbours' tangential velocity, from the same sums.
+    open_boundary(sim);
     // 3. Ghosts: density, pressure and velocity from their mirrored
     //    interpolation points (Marrone 2011).
     sim.ghosts.interpolate(&sim.fluid, &sim.params, sim.wall);
@@ -293,7 +292,7 @@ pub(super) fn heights(sim: &mut Sim) {
         sim.supply,
         sim.center_local(),
     );
-    let f = &mut sim.fluid;
+    let (f, places) = (&mut sim.fluid, &sim.places);
     let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
     f.above.par_iter_mut().enumerate().for_each(|(i, z)| {
         let x = pos[i];
@@ -301,7 +300,7 @@ pub(super) fn heights(sim: &mut Sim) {
         *z = match set[i] {
             Set::Sph | Set::Lid => x.z - column.ground_at(p),
             Set::Ring | Set::Outflow => {
-                let at = column.place(p);
+                let at = column.place_in(places, p);
                 column.ring_height(agl[i], column.mass_depth(&at))
             }
             Set::Parked => 0.0,
@@ -337,8 +336,12 @@ pub(super) fn pressure(sim: &mut Sim) {
 /// the inward normal is the nearest side's for the ring and the top's
 /// (downwards) for the lid. Frozen particles out of the SPH set's reach
 /// keep their pressure, as do positions and velocities: the frozen sets
-/// still move with the wind.
+/// still move with the wind. Where the lid slips, its particles take their
+/// slip ([`slip_lid`]) from the same kernel-weighted sums, which are the
+/// slip's: one gather over the SPH neighbours instead of two.
 pub(super) fn open_boundary(sim: &mut Sim) {
+    let slips = lid_slips(sim);
+    let relax = lid_slip_relaxation(sim);
     let k = sim.params.kernels;
     let impedance = sim.params.rho0 * sim.params.c;
     let (region, c) = (sim.region, sim.center_local());
@@ -352,14 +355,16 @@ pub(super) fn open_boundary(sim: &mut Sim) {
         sim.center_local(),
     );
     let (dx, wind) = (sim.region.dx, sim.wind);
-    let f = &mut sim.fluid;
+    let (f, places) = (&mut sim.fluid, &sim.places);
     let (pos, vel, set, grid, pr, agl) = (&f.pos, &f.vel, &f.set, &f.grid, &f.pressure, &f.agl);
     let list = &f.list;
-    f.boundary_pressure
-        .par_iter_mut()
+    // `accel` is the lid's slipped velocity, scratch until the force pass.
+    (&mut f.boundary_pressure, &mut f.accel)
+        .into_par_iter()
         .enumerate()
-        .for_each(|(i, out)| {
+        .for_each(|(i, (out, slipped))| {
             *out = pr[i];
+            *slipped = vel[i];
             if set[i] == Set::Sph || !list.reached(i) {
                 return;
             }
@@ -379,8 +384,12 @@ pub(super) fn open_boundary(sim: &mut Sim) {
             let p = Vec2::new(xi.x, xi.y);
             let (inward, far) = match set[i] {
                 Set::Lid => {
-                    let g = column.place(p).top_gradient;
-                    (-Vec3::new(-g.x, -g.y, 1.0).normalize(), vel[i])
+                    let g = column.place_in(places, p).top_gradient;
+                    let n = Vec3::new(-g.x, -g.y, 1.0).normalize();
+                    if slips {
+                        *slipped = slip(vel[i], n, v_in / w, relax);
+                    }
+                    (-n, vel[i])
                 }
                 // The air that has left moves on at its own speed; the far
                 // field it stands for downstream is the undisturbed flow
@@ -394,6 +403,43 @@ pub(super) fn open_boundary(sim: &mut Sim) {
             *out = characteristic_pressure(pr[i], p_in / w, far, v_in / w, inward, impedance);
         });
     std::mem::swap(&mut f.pressure, &mut f.boundary_pressure);
+    if slips {
+        take_slip(f);
+    }
+}
+
+/// Whether the lid slips along the top ([`slip_lid`]).
+fn lid_slips(sim: &Sim) -> bool {
+    // With the boundary layer, or a no-slip wall, the lid moves at the
+    // undisturbed flow's speed and supplies the momentum the wall takes
+    // (following the air under it, a no-slip column slowed as a whole).
+    !(sim.params.boundary_layer() || sim.wall == crate::config::Wall::NoSlip)
+}
+
+/// The share of the way to its SPH neighbours' velocity along the top that
+/// the lid takes in a substep: the substep about to be taken is about the
+/// last one's length.
+fn lid_slip_relaxation(sim: &Sim) -> f32 {
+    (sim.next_dt / LID_SLIP_S).min(1.0) as f32
+}
+
+/// A lid particle's velocity `v` after the slip: along the top (normal `n`,
+/// upwards) `relax` of the way to its SPH neighbours' mean `v_in`; across
+/// it, its own.
+#[inline]
+fn slip(v: Vec3, n: Vec3, v_in: Vec3, relax: f32) -> Vec3 {
+    let along = v - n * v.dot(n);
+    let target = v_in - n * v_in.dot(n);
+    along + (target - along) * relax + n * v.dot(n)
+}
+
+/// The lid's particles take their slipped velocities from the scratch.
+fn take_slip(f: &mut crate::sph::Fluid) {
+    for i in 0..f.len() {
+        if f.set[i] == Set::Lid {
+            f.vel[i] = f.accel[i];
+        }
+    }
 }
 
 /// The lid slips: each lid particle within reach of the SPH set takes, along
@@ -414,12 +460,10 @@ pub(super) fn open_boundary(sim: &mut Sim) {
 /// a wind step's sound left the region more slowly (0.21 of its peak left
 /// after six crossings, against 0.16).
 pub(super) fn slip_lid(sim: &mut Sim) {
-    // With the boundary layer, or a no-slip wall, the lid moves at the
-    // undisturbed flow's speed and supplies the momentum the wall takes
-    // (following the air under it, a no-slip column slowed as a whole).
-    if sim.params.boundary_layer() || sim.wall == crate::config::Wall::NoSlip {
+    if !lid_slips(sim) {
         return;
     }
+    let relax = lid_slip_relaxation(sim);
     let k = sim.params.kernels;
     let column = crate::sim::column_of(
         &sim.ground,
@@ -430,9 +474,7 @@ pub(super) fn slip_lid(sim: &mut Sim) {
         sim.supply,
         sim.center_local(),
     );
-    // The substep about to be taken is about the last one's length.
-    let relax = (sim.next_dt / LID_SLIP_S).min(1.0) as f32;
-    let f = &mut sim.fluid;
+    let (f, places) = (&mut sim.fluid, &sim.places);
     let (pos, vel, set, grid, list) = (&f.pos, &f.vel, &f.set, &f.grid, &f.list);
     f.accel.par_iter_mut().enumerate().for_each(|(i, out)| {
         if set[i] != Set::Lid {
@@ -452,21 +494,14 @@ pub(super) fn slip_lid(sim: &mut Sim) {
             }
         });
         *out = if w > 0.0 {
-            let g = column.place(Vec2::new(xi.x, xi.y)).top_gradient;
+            let g = column.place_in(places, Vec2::new(xi.x, xi.y)).top_gradient;
             let n = Vec3::new(-g.x, -g.y, 1.0).normalize();
-            let v_in = v_in / w;
-            let along = vel[i] - n * vel[i].dot(n);
-            let target = v_in - n * v_in.dot(n);
-            along + (target - along) * relax + n * vel[i].dot(n)
+            slip(vel[i], n, v_in / w, relax)
         } else {
             vel[i]
         };
     });
-    for i in 0..f.len() {
-        if f.set[i] == Set::Lid {
-            f.vel[i] = f.accel[i];
-        }
-    }
+    take_slip(f);
 }
 
 /// The global wind force: a uniform acceleration that relaxes the mean
@@ -794,7 +829,24 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
         sim.supply,
         sim.center_local(),
     );
+    // Without the boundary layer a column's frozen particles move alike and
+    // share their places (`boundary::PlaceTable`).
+    let places = &mut sim.places;
     let f = &mut sim.fluid;
+    if bl {
+        places.clear();
+    } else {
+        places.begin(&region, c, sim.anchor);
+        let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
+        let next = |i: usize| frozen_move(&params, step, flat, set[i], agl[i], pos[i]).1;
+        (0..f.len()).into_par_iter().for_each(|i| {
+            if set[i] == Set::Ring || set[i] == Set::Lid {
+                places.claim(next(i), i);
+            }
+        });
+        places.finish(&column, next);
+    }
+    let places = &*places;
     let set = &f.set;
     let ok = (
         &mut f.pos,
@@ -810,11 +862,6 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
             if s == Set::Sph || s == Set::Parked {
                 return true;
             }
-            let kinematic = if s == Set::Lid {
-                params.height(flat + *agl, flat)
-            } else {
-                params.height(*agl, flat)
-            };
             if s == Set::Outflow {
                 // The air that has left the region goes on with the
                 // undisturbed flow (which it carries), at its height above
@@ -827,10 +874,9 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
                 *fp = st.pressure;
                 return x.is_finite();
             }
-            let moved = step * params.wind_factor(kinematic);
+            let (moved, p) = frozen_move(&params, step, flat, s, *agl, *x);
             let from = Vec2::new(x.x, x.y);
-            let p = from + moved;
-            let at = column.place(p);
+            let at = column.place_in(places, p);
             if s == Set::Lid {
                 // Over the ring the lid continues the ring's lattice (on
                 // every side: a moving domain sweeps downwind ring columns
@@ -891,6 +937,27 @@ pub(super) fn advect_frozen(sim: &mut Sim, dt: f32) -> (Motion, bool) {
         ..before
     };
     (moved, ok)
+}
+
+/// A ring or lid particle's move in a substep whose step at the global
+/// wind is `step`, and where it lands, from `x` with stored height `agl`
+/// (over the flat ground's top `flat`): its layer's speed at its height.
+#[inline]
+fn frozen_move(
+    params: &Params,
+    step: Vec2,
+    flat: f32,
+    set: Set,
+    agl: f32,
+    x: Vec3,
+) -> (Vec2, Vec2) {
+    let kinematic = if set == Set::Lid {
+        params.height(flat + agl, flat)
+    } else {
+        params.height(agl, flat)
+    };
+    let moved = step * params.wind_factor(kinematic);
+    (moved, Vec2::new(x.x, x.y) + moved)
 }
 
 /// Sum of `f(i)` over 0..n in fixed chunks, added in order: the same result
