@@ -272,9 +272,11 @@ impl Column<'_> {
 /// Built as the frozen sets advance, it serves their places until the next
 /// advance; a particle moved since (a wrap, a new frame) misses and computes.
 ///
-/// Why: a ring column holds its layers and the lid's (some 18 particles on
-/// `pine` at FAST), and each computed the same place up to four times a
-/// substep (its height, the open boundary, the lid's slip, its advance).
+/// Why: a column's place was computed for each of its ring and lid
+/// particles, a lid particle's three times a substep (the open boundary's
+/// normal, the slip's, its advance) and a ring particle's twice (its
+/// advance, the set exchange's depth test): 34 300 places a substep on
+/// `pine` at FAST, 14 800 with the table.
 #[derive(Debug, Default)]
 pub struct PlaceTable {
     /// The frame the places are in; `None` when the table holds nothing.

@@ -292,7 +292,7 @@ pub(super) fn heights(sim: &mut Sim) {
         sim.supply,
         sim.center_local(),
     );
-    let (f, places) = (&mut sim.fluid, &sim.places);
+    let f = &mut sim.fluid;
     let (pos, set, agl) = (&f.pos, &f.set, &f.agl);
     f.above.par_iter_mut().enumerate().for_each(|(i, z)| {
         let x = pos[i];
@@ -300,7 +300,7 @@ pub(super) fn heights(sim: &mut Sim) {
         *z = match set[i] {
             Set::Sph | Set::Lid => x.z - column.ground_at(p),
             Set::Ring | Set::Outflow => {
-                let at = column.place_in(places, p);
+                let at = column.place(p);
                 column.ring_height(agl[i], column.mass_depth(&at))
             }
             Set::Parked => 0.0,
