@@ -56,7 +56,7 @@ pub struct Column<'a> {
 }
 
 /// The column's ground and top at one place.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Place {
     pub ground: f32,
     pub ground_gradient: Vec2,
@@ -65,13 +65,6 @@ pub struct Place {
 }
 
 impl Place {
-    const NONE: Place = Place {
-        ground: 0.0,
-        ground_gradient: Vec2::ZERO,
-        top: 0.0,
-        top_gradient: Vec2::ZERO,
-    };
-
     /// The geometric depth, top − ground.
     #[inline]
     pub fn depth(&self) -> f32 {
@@ -311,7 +304,7 @@ impl PlaceTable {
         let cells = self.n[0] * self.n[1];
         self.claim.resize_with(cells, AtomicU32::default);
         self.xy.resize(cells, Vec2::NAN);
-        self.at.resize(cells, Place::NONE);
+        self.at.resize(cells, Place::default());
         self.claim
             .par_iter()
             .for_each(|c| c.store(u32::MAX, Ordering::Relaxed));
@@ -447,7 +440,8 @@ mod tests {
             table.claim(xy[i], i);
         }
         table.finish(&column, |i| xy[i]);
-        for (i, &p) in xy.iter().enumerate().take(xy.len() - 4) {
+        // Every lattice position; the three after them are checked below.
+        for (i, &p) in xy.iter().enumerate().take(xy.len() - 3) {
             let held = table.get(anchor, p).unwrap_or_else(|| panic!("{i}: {p}"));
             assert!(same(&held, &column.place(p)), "{i}: {held:?}");
             assert!(same(&column.place_in(&table, p), &column.place(p)));
