@@ -57,7 +57,11 @@
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
+use crate::sph::simd::{self, Isa};
 use glam::{DVec3, Mat3, Vec2, Vec3};
+use near::Near;
+
+mod near;
 
 /// Below this determinant of the correction matrix (≈ 1 for a full
 /// support, about 0.5 next to the ground) the neighbours do not span the
@@ -136,21 +140,13 @@ impl Fields {
     }
 }
 
-/// One fluid particle within the support of a sample point: its position
-/// relative to the point, velocity and density.
-#[derive(Clone, Copy)]
-struct Near {
-    r: Vec3,
-    vel: Vec3,
-    density: f32,
-}
-
 thread_local! {
     /// The sample point's neighbours, gathered once from the grid and read
     /// by every sum of the sample: one walk over the cells instead of
     /// three. Per thread, because samples run concurrently on a shared
     /// domain.
-    static NEAR: std::cell::RefCell<Vec<Near>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// Gathered as indices first, then copied array by array.
+    static NEAR: std::cell::RefCell<(Near, Vec<u32>)> = std::cell::RefCell::new(Default::default());
 }
 
 impl Domain {
@@ -296,27 +292,17 @@ impl Domain {
         }
         NEAR.with_borrow_mut(|near| {
             let f = &sim.fluid;
-            near.clear();
-            f.grid.for_each_neighbour(&f.pos, local, k.h2, |j, _, _| {
-                near.push(Near {
-                    r: f.pos[j] - local,
-                    vel: f.vel[j],
-                    density: f.density[j],
-                })
-            });
+            let isa = simd::active();
+            let (near, js) = (&mut near.0, &mut near.1);
+            js.clear();
+            f.grid
+                .for_each_neighbour_on(isa, &f.pos, local, k.h2, |j, _, _| js.push(j as u32));
+            near.gather(js, (&f.pos, &f.vel, &f.density), local, 2.0 * k.h);
             // Weights (h² − r²)³, poly6 without its constant, which cancels.
             // Positions relative to the point.
-            let (mut sw, mut sr, mut sv, mut sx) = (0.0f32, 0.0f32, Vec3::ZERO, Vec3::ZERO);
-            for n in near.iter() {
-                let d = k.h2 - n.r.length_squared();
-                let w = d * d * d;
-                sw += w;
-                sr += w * n.density;
-                sv += n.vel * w;
-                sx += n.r * w;
-            }
+            let sums = near::shepard(isa, near, k.h2);
             // No particle (next to none) within the support: the undisturbed flow.
-            if sw <= 1e-6 * k.h2 * k.h2 * k.h2 {
+            if sums.w <= 1e-6 * k.h2 * k.h2 * k.h2 {
                 return Ok(global(outer()));
             }
             let source = if sim.region.inside(rel) {
@@ -324,16 +310,19 @@ impl Domain {
             } else {
                 Source::Inflow
             };
-            let (mean_v, mean_x) = (sv / sw, sx / sw);
-            let fit = linear_part(sim, near, mean_v, mean_x, fields);
+            let (mean_v, mean_x) = (sums.v / sums.w, sums.r / sums.w);
+            let fit = linear_part(sim, isa, near, mean_v, mean_x, fields);
             // The fit's value at the point (relative positions: the point is 0).
             let wind = mean_v - (fit.field * mean_x) * fit.weight;
             let g = fit.gradient.to_cols_array();
             let keep = 1.0 - fade;
             let (wind, density) = if fade > 0.0 {
-                (wind * keep + outer() * fade, (sr / sw) * keep + rho0 * fade)
+                (
+                    wind * keep + outer() * fade,
+                    (sums.rho / sums.w) * keep + rho0 * fade,
+                )
             } else {
-                (wind, sr / sw)
+                (wind, sums.rho / sums.w)
             };
             Ok(Sample {
                 wind,
@@ -375,7 +364,8 @@ struct Linear {
 /// and the turbulence only when `fields` asks for them.
 fn linear_part(
     sim: &crate::sim::Sim,
-    near: &[Near],
+    isa: Isa,
+    near: &Near,
     mean_v: Vec3,
     mean_x: Vec3,
     fields: Fields,
@@ -393,33 +383,26 @@ fn linear_part(
     // the volumes differ by well under 1%, and so the correction matrix is
     // ≈ 1 for a full support.
     let scale = 6.0 * k.poly6(0.0) / k.h2 * p.mass / p.rho0;
-    let outer = |a: Vec3, b: Vec3| Mat3::from_cols(a * b.x, a * b.y, a * b.z);
     // The corrected SPH gradient's sums (a, m), and the weighted least-squares
     // fit's: covariances of velocity and position (c), of position (s), and
-    // what the fit's degrees of freedom take (s2, sw, sw2).
-    let (mut a, mut m, mut c) = (Mat3::ZERO, Mat3::ZERO, Mat3::ZERO);
-    let (mut s, mut s2) = (Symmetric::default(), Symmetric::default());
-    let (mut sw, mut sw2) = (0.0f32, 0.0f32);
-    for n in near {
-        let d = (k.h2 - n.r.length_squared()) / k.h2;
-        let (dv, dx) = (n.vel - mean_v, n.r - mean_x);
-        let gw = n.r * (d * d);
-        if gradient {
-            a += outer(dv, gw);
-        }
-        // The correction matrix's determinant weighs the fit: the wind needs it.
-        m += outer(dx, gw);
-        let w = d * d * d;
-        c += outer(dv, dx * w);
-        s.add(dx, w);
-        sw += w;
-        if turbulence {
-            s2.add(dx, w * w);
-            sw2 += w * w;
-        }
-    }
+    // what the fit's degrees of freedom take (s2, sw, sw2). The correction
+    // matrix's determinant weighs the fit: the wind needs m.
+    let about = near::About {
+        h2: k.h2,
+        mean_v,
+        mean_x,
+    };
+    let near::Moments {
+        a,
+        m,
+        c,
+        s,
+        s2,
+        sw,
+        sw2,
+    } = near::moments(isa, near, &about, gradient, turbulence);
     let (a, mut m) = (a * scale, m * scale);
-    let (mut s, s2) = (s.matrix(), s2.matrix());
+    let mut s = s;
     if sim.two_d() {
         // The slice has no y extent: the y row and column stay 0.
         m.y_axis.y = 1.0;
@@ -452,12 +435,7 @@ fn linear_part(
     let weight = smoothstep((det - MIN_CORRECTION_DET) / MIN_CORRECTION_DET);
     let turbulence = if turbulence {
         let dof = sw - sw2 / sw - trace(s_inv * s2);
-        let mut sq = 0.0f32;
-        for n in near {
-            let d = (k.h2 - n.r.length_squared()) / k.h2;
-            let e = n.vel - mean_v - fit * (n.r - mean_x);
-            sq += d * d * d * e.length_squared();
-        }
+        let sq = near::residuals(isa, near, &about, &fit);
         if dof.is_nan() || dof <= 0.0 || !sq.is_finite() {
             0.0
         } else {
@@ -476,33 +454,6 @@ fn linear_part(
 
 fn trace(m: Mat3) -> f32 {
     m.x_axis.x + m.y_axis.y + m.z_axis.z
-}
-
-/// A symmetric 3×3 sum Σ w x xᵀ, its six distinct entries.
-#[derive(Default)]
-struct Symmetric([f32; 6]);
-
-impl Symmetric {
-    #[inline(always)]
-    fn add(&mut self, x: Vec3, w: f32) {
-        let wx = x * w;
-        let e = &mut self.0;
-        e[0] += wx.x * x.x;
-        e[1] += wx.x * x.y;
-        e[2] += wx.x * x.z;
-        e[3] += wx.y * x.y;
-        e[4] += wx.y * x.z;
-        e[5] += wx.z * x.z;
-    }
-
-    fn matrix(&self) -> Mat3 {
-        let e = self.0;
-        Mat3::from_cols(
-            Vec3::new(e[0], e[1], e[2]),
-            Vec3::new(e[1], e[3], e[4]),
-            Vec3::new(e[2], e[4], e[5]),
-        )
-    }
 }
 
 /// A point of the airframe that feels the wind.
