@@ -144,8 +144,7 @@ thread_local! {
     /// The sample point's neighbours, gathered once from the grid and read
     /// by every sum of the sample: one walk over the cells instead of
     /// three. Per thread, because samples run concurrently on a shared
-    /// domain.
-    /// Gathered as indices first, then copied array by array.
+    /// domain. The grid's query gives indices, copied then array by array.
     static NEAR: std::cell::RefCell<(Near, Vec<u32>)> = std::cell::RefCell::new(Default::default());
 }
 

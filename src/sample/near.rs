@@ -3,9 +3,10 @@
 //!
 //! Neighbour n adds into lane n mod [`LANES`], and the lanes are added in one
 //! fixed order at the end, so the sums do not depend on the path
-//! ([`Isa`]): the baseline's loops are vectorised by the compiler (four
-//! lanes twice on x86-64), the AVX2 path's take the eight at once, with the
-//! same operations in the same order and no fused multiply-add.
+//! ([`Isa`]): x86-64's baseline takes them four at a time in SSE2's
+//! registers, AVX2 eight at once, other targets' baseline as arrays the
+//! compiler vectorises, all with the same operations in the same order and
+//! no fused multiply-add.
 
 use crate::sph::simd::Isa;
 use glam::{Mat3, Vec3};
@@ -67,20 +68,6 @@ impl Near {
         }
     }
 
-    /// Chunk `c` of [`LANES`] neighbours: positions, velocities, densities.
-    #[inline(always)]
-    fn chunk(&self, c: usize) -> ([&Lanes; 3], [&Lanes; 3], &Lanes) {
-        fn at(a: &[f32], o: usize) -> &Lanes {
-            a[o..o + LANES].try_into().unwrap()
-        }
-        let o = c * LANES;
-        (
-            [at(&self.r[0], o), at(&self.r[1], o), at(&self.r[2], o)],
-            [at(&self.v[0], o), at(&self.v[1], o), at(&self.v[2], o)],
-            at(&self.rho, o),
-        )
-    }
-
     fn chunks(&self) -> usize {
         self.len / LANES
     }
@@ -107,8 +94,8 @@ trait Wide: Copy {
     }
 }
 
-/// The baseline: a loop per operation, which the compiler vectorises as it
-/// can.
+/// The baseline of targets other than x86-64: a loop per operation, which
+/// the compiler vectorises as it can.
 impl Wide for Lanes {
     #[inline(always)]
     fn splat(x: f32) -> Self {
@@ -124,24 +111,35 @@ impl Wide for Lanes {
     }
     #[inline(always)]
     fn add(self, o: Self) -> Self {
-        std::array::from_fn(|l| self[l] + o[l])
+        lane_by_lane(|l| self[l] + o[l])
     }
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
-        std::array::from_fn(|l| self[l] - o[l])
+        lane_by_lane(|l| self[l] - o[l])
     }
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
-        std::array::from_fn(|l| self[l] * o[l])
+        lane_by_lane(|l| self[l] * o[l])
     }
     #[inline(always)]
     fn div(self, o: Self) -> Self {
-        std::array::from_fn(|l| self[l] / o[l])
+        lane_by_lane(|l| self[l] / o[l])
     }
     #[inline(always)]
     fn positive(self) -> Self {
-        std::array::from_fn(|l| if self[l] > 0.0 { self[l] } else { 0.0 })
+        lane_by_lane(|l| if self[l] > 0.0 { self[l] } else { 0.0 })
     }
+}
+
+/// The lanes of `f`, written in a loop: `std::array::from_fn` was not
+/// inlined, and the sums were not vectorised.
+#[inline(always)]
+fn lane_by_lane(f: impl Fn(usize) -> f32) -> Lanes {
+    let mut out = [0.0; LANES];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = f(l);
+    }
+    out
 }
 
 /// AVX2's 256-bit registers. Its methods are called only from functions
@@ -186,7 +184,7 @@ impl Wide for Avx {
     #[inline(always)]
     fn positive(self) -> Self {
         // maxps returns its second operand where either is NaN, and for
-        // ±0 against +0: the baseline's `if d > 0 { d } else { 0 }`.
+        // ±0 against +0: the arrays' `if d > 0 { d } else { 0 }`.
         Avx(unsafe {
             std::arch::x86_64::_mm256_max_ps(self.0, std::arch::x86_64::_mm256_setzero_ps())
         })
@@ -209,6 +207,85 @@ fn totals<W: Wide, const N: usize>(a: &[W; N]) -> [f32; N] {
     out
 }
 
+/// x86-64's baseline, SSE2: two 128-bit registers. SSE2 is part of every
+/// x86-64 CPU, so these need no check; the compiler's own vectorisation of
+/// the arrays (`Lanes`) left the baseline's sums 10% dearer than the scalar
+/// sums they replaced.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Sse([std::arch::x86_64::__m128; 2]);
+
+#[cfg(target_arch = "x86_64")]
+impl Sse {
+    #[inline(always)]
+    fn each(
+        self,
+        o: Self,
+        f: impl Fn(std::arch::x86_64::__m128, std::arch::x86_64::__m128) -> std::arch::x86_64::__m128,
+    ) -> Self {
+        Sse([f(self.0[0], o.0[0]), f(self.0[1], o.0[1])])
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Wide for Sse {
+    #[inline(always)]
+    fn splat(x: f32) -> Self {
+        // SAFETY (each method): SSE2 is in x86-64's baseline.
+        let v = unsafe { std::arch::x86_64::_mm_set1_ps(x) };
+        Sse([v, v])
+    }
+    #[inline(always)]
+    fn load(a: &Lanes) -> Self {
+        let p = a.as_ptr();
+        Sse(unsafe {
+            [
+                std::arch::x86_64::_mm_loadu_ps(p),
+                std::arch::x86_64::_mm_loadu_ps(p.add(4)),
+            ]
+        })
+    }
+    #[inline(always)]
+    fn lanes(self) -> Lanes {
+        let mut a = [0.0; LANES];
+        let p = a.as_mut_ptr();
+        unsafe {
+            std::arch::x86_64::_mm_storeu_ps(p, self.0[0]);
+            std::arch::x86_64::_mm_storeu_ps(p.add(4), self.0[1]);
+        }
+        a
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        self.each(o, |a, b| unsafe { std::arch::x86_64::_mm_add_ps(a, b) })
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        self.each(o, |a, b| unsafe { std::arch::x86_64::_mm_sub_ps(a, b) })
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        self.each(o, |a, b| unsafe { std::arch::x86_64::_mm_mul_ps(a, b) })
+    }
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        self.each(o, |a, b| unsafe { std::arch::x86_64::_mm_div_ps(a, b) })
+    }
+    #[inline(always)]
+    fn positive(self) -> Self {
+        // As `Avx::positive`.
+        self.each(self, |a, _| unsafe {
+            std::arch::x86_64::_mm_max_ps(a, std::arch::x86_64::_mm_setzero_ps())
+        })
+    }
+}
+
+/// The baseline path's registers.
+#[cfg(target_arch = "x86_64")]
+type Baseline = Sse;
+#[cfg(not(target_arch = "x86_64"))]
+type Baseline = Lanes;
+
 /// A chunk of neighbours in registers: positions, velocities, densities.
 struct Chunk<W> {
     r: [W; 3],
@@ -217,13 +294,15 @@ struct Chunk<W> {
 }
 
 impl Near {
+    /// Chunk `c` of [`LANES`] neighbours.
     #[inline(always)]
     fn load<W: Wide>(&self, c: usize) -> Chunk<W> {
-        let (r, v, rho) = self.chunk(c);
+        let o = c * LANES;
+        let at = |a: &Vec<f32>| W::load(a[o..o + LANES].try_into().unwrap());
         Chunk {
-            r: [W::load(r[0]), W::load(r[1]), W::load(r[2])],
-            v: [W::load(v[0]), W::load(v[1]), W::load(v[2])],
-            rho: W::load(rho),
+            r: [at(&self.r[0]), at(&self.r[1]), at(&self.r[2])],
+            v: [at(&self.v[0]), at(&self.v[1]), at(&self.v[2])],
+            rho: at(&self.rho),
         }
     }
 }
@@ -249,7 +328,7 @@ macro_rules! on_path {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the CPU has AVX2 (`Isa::available`).
             Isa::Avx2 if $isa.available() => unsafe { $avx2($($arg),*) },
-            _ => $body::<Lanes>($($arg),*),
+            _ => $body::<Baseline>($($arg),*),
         }
     };
 }
@@ -341,7 +420,7 @@ unsafe fn moments_avx2(near: &Near, about: &About, gradient: bool, turbulence: b
 
 /// The chunk's d, dv, dx about `about`.
 #[inline(always)]
-fn about<W: Wide>(n: &Chunk<W>, about: &About) -> (W, [W; 3], [W; 3]) {
+fn centred<W: Wide>(n: &Chunk<W>, about: &About) -> (W, [W; 3], [W; 3]) {
     let h2 = W::splat(about.h2);
     let (mv, mx) = (about.mean_v.to_array(), about.mean_x.to_array());
     let d = inside(h2, &n.r).div(h2);
@@ -351,7 +430,7 @@ fn about<W: Wide>(n: &Chunk<W>, about: &About) -> (W, [W; 3], [W; 3]) {
 }
 
 #[inline(always)]
-fn moments_body<W: Wide>(near: &Near, at: &About, gradient: bool, turbulence: bool) -> Moments {
+fn moments_body<W: Wide>(near: &Near, about: &About, gradient: bool, turbulence: bool) -> Moments {
     let zero = W::splat(0.0);
     // The 3×3 sums column-major: entry (i, j) of a ⊗ b, a_i b_j, at 3j + i.
     let (mut a, mut m, mut c) = ([zero; 9], [zero; 9], [zero; 9]);
@@ -359,7 +438,7 @@ fn moments_body<W: Wide>(near: &Near, at: &About, gradient: bool, turbulence: bo
     let (mut sw, mut sw2) = (zero, zero);
     for ch in 0..near.chunks() {
         let n = near.load::<W>(ch);
-        let (d, dv, dx) = about(&n, at);
+        let (d, dv, dx) = centred(&n, about);
         let d2 = d.mul(d);
         let gw = axes(|k| n.r[k].mul(d2));
         let w = d2.mul(d);
@@ -426,13 +505,13 @@ unsafe fn residuals_avx2(near: &Near, about: &About, fit: &Mat3) -> f32 {
 }
 
 #[inline(always)]
-fn residuals_body<W: Wide>(near: &Near, at: &About, fit: &Mat3) -> f32 {
+fn residuals_body<W: Wide>(near: &Near, about: &About, fit: &Mat3) -> f32 {
     let f = fit.to_cols_array();
     let f: [W; 9] = std::array::from_fn(|k| W::splat(f[k]));
     let mut sq = W::splat(0.0);
     for ch in 0..near.chunks() {
         let n = near.load::<W>(ch);
-        let (d, dv, dx) = about(&n, at);
+        let (d, dv, dx) = centred(&n, about);
         let e = axes(|i| {
             dv[i].sub(
                 f[i].mul(dx[0])
@@ -529,14 +608,27 @@ mod tests {
             for (name, x) in [("a", m.a), ("m", m.m), ("c", m.c), ("s", m.s), ("s2", m.s2)] {
                 want.check(name, &x.to_cols_array());
             }
-            for isa in Isa::ALL.into_iter().filter(|i| i.available()) {
-                let s = shepard(isa, &near, h2);
-                let m = moments(isa, &near, &about, true, true);
-                let sq = residuals(isa, &near, &about, &fit);
+            // Every path this CPU has, and the portable arrays (the baseline
+            // of targets other than x86-64).
+            let paths = Isa::ALL.into_iter().filter(|i| i.available()).map(|isa| {
+                (
+                    format!("{isa:?}"),
+                    shepard(isa, &near, h2),
+                    moments(isa, &near, &about, true, true),
+                    residuals(isa, &near, &about, &fit),
+                )
+            });
+            let portable = (
+                "portable".to_string(),
+                shepard_body::<Lanes>(&near, h2),
+                moments_body::<Lanes>(&near, &about, true, true),
+                residuals_body::<Lanes>(&near, &about, &fit),
+            );
+            for (isa, s, m, sq) in paths.chain([portable]) {
                 let sums = |s: &Shepard| {
                     [s.w, s.rho, s.v.x, s.v.y, s.v.z, s.r.x, s.r.y, s.r.z].map(f32::to_bits)
                 };
-                assert_eq!(sums(&s), sums(&base.0), "{isa:?}, {n}");
+                assert_eq!(sums(&s), sums(&base.0), "{isa}, {n}");
                 let bits = |m: &Moments| -> Vec<u32> {
                     [m.a, m.m, m.c, m.s, m.s2]
                         .iter()
@@ -545,8 +637,8 @@ mod tests {
                         .map(f32::to_bits)
                         .collect()
                 };
-                assert_eq!(bits(&m), bits(&base.1), "{isa:?}, {n}");
-                assert_eq!(sq.to_bits(), base.2.to_bits(), "{isa:?}, {n}");
+                assert_eq!(bits(&m), bits(&base.1), "{isa}, {n}");
+                assert_eq!(sq.to_bits(), base.2.to_bits(), "{isa}, {n}");
             }
         }
     }
