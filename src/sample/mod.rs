@@ -57,6 +57,7 @@
 
 use crate::domain::Domain;
 use crate::error::{finite, Result};
+use crate::sph::grid::{Candidates, CellGrid};
 use crate::sph::simd::{self, Isa};
 use glam::{DVec3, Mat3, Vec2, Vec3};
 use near::Near;
@@ -146,6 +147,74 @@ thread_local! {
     /// three. Per thread, because samples run concurrently on a shared
     /// domain. The grid's query gives indices, copied then array by array.
     static NEAR: std::cell::RefCell<(Near, Vec<u32>)> = std::cell::RefCell::new(Default::default());
+    /// A force's probes' fluid particles, found once ([`Around`]).
+    static AROUND: std::cell::RefCell<Around> = std::cell::RefCell::new(Default::default());
+}
+
+/// The fluid particles about a group of sample points that lie close
+/// together (a force's probes), found by one query of the grid: those
+/// within the support plus `spread` of the group's centre. A point within
+/// `spread` of the centre picks its neighbours from them (those within its
+/// support, in the grid's order, so that its sample is the one its own
+/// query gives, to the bit); a point farther, or a group whose particles
+/// do not fit, takes its own query.
+struct Around {
+    /// The group's centre, local, and whether its particles fit; `None`
+    /// until a point of the group first reads them.
+    centre: Option<(Vec3, bool)>,
+    /// How far from the centre a point may lie and still pick, m.
+    spread: f32,
+    /// About 24 KB, per thread.
+    near: Box<Candidates>,
+}
+
+impl Default for Around {
+    fn default() -> Self {
+        Around {
+            centre: None,
+            spread: 0.0,
+            near: Box::new(Candidates::new()),
+        }
+    }
+}
+
+impl Around {
+    /// A new group, whose points lie within `spread` of their centre.
+    fn reset(&mut self, spread: f32) {
+        self.centre = None;
+        self.spread = spread;
+    }
+
+    /// The neighbours within √`h2` of `local` into `out`, found among the
+    /// group's particles (found first, the centre `to_centre` from
+    /// `local`, if no point has read them yet): false, with `out` as it
+    /// was, where `local` lies beyond the group's reach.
+    #[allow(clippy::too_many_arguments)]
+    fn pick(
+        &mut self,
+        isa: Isa,
+        grid: &CellGrid,
+        pos: &[Vec3],
+        local: Vec3,
+        to_centre: Vec3,
+        h2: f32,
+        out: &mut Vec<u32>,
+    ) -> bool {
+        let near = &mut self.near;
+        let (centre, fits) = *self.centre.get_or_insert_with(|| {
+            // A slack of a thousandth of the support over the triangle
+            // inequality, far above the rounding of r².
+            let reach = h2.sqrt() * 1.001 + self.spread;
+            let c = local + to_centre;
+            (c, grid.gather_within(pos, c, reach * reach, near))
+        });
+        if !fits || (local - centre).length_squared() > self.spread * self.spread {
+            return false;
+        }
+        // The distance test of the grid's queries, in its order.
+        out.extend_from_slice(near.within_on(isa, local, h2));
+        true
+    }
 }
 
 impl Domain {
@@ -200,6 +269,18 @@ impl Domain {
     /// and source; the others read 0. What it computes is the same, to the
     /// bit, as in [`Domain::sample`].
     pub fn sample_fields(&self, point: DVec3, fields: Fields) -> Result<Sample> {
+        self.sample_in(point, fields, None)
+    }
+
+    /// [`Domain::sample_fields`], the point one of the group `around`
+    /// (with the offset from the point to the group's centre, m), whose
+    /// particles it reads if it lies within the group's reach.
+    fn sample_in(
+        &self,
+        point: DVec3,
+        fields: Fields,
+        around: Option<(&mut Around, Vec3)>,
+    ) -> Result<Sample> {
         finite("position[0]", point.x)?;
         finite("position[1]", point.y)?;
         finite("position[2]", point.z)?;
@@ -213,7 +294,7 @@ impl Domain {
         if params.boundary_layer() && agl >= 0.0 && agl < level {
             // The wall function: the wind at the lowest resolved level, the
             // log law below it (module documentation).
-            let at_level = self.sample_over(point.x, y, ground, level, fields)?;
+            let at_level = self.sample_over(point.x, y, ground, level, fields, around)?;
             let (z, zr) = (agl as f32, level as f32);
             let (f, fr) = (params.wind_factor(z), params.wind_factor(zr));
             let ratio = f / fr;
@@ -234,12 +315,20 @@ impl Domain {
                 ..at_level
             });
         }
-        self.sample_over(point.x, y, ground, agl, fields)
+        self.sample_over(point.x, y, ground, agl, fields, around)
     }
 
     /// [`Domain::sample_fields`] at `agl` above the terrain `ground` at
     /// (x, y), from the particles (no wall function).
-    fn sample_over(&self, x: f64, y: f64, ground: f64, agl: f64, fields: Fields) -> Result<Sample> {
+    fn sample_over(
+        &self,
+        x: f64,
+        y: f64,
+        ground: f64,
+        agl: f64,
+        fields: Fields,
+        around: Option<(&mut Around, Vec3)>,
+    ) -> Result<Sample> {
         let sim = self.sim()?;
         let point = DVec3::new(x, y, ground + agl);
         // The fluid stands on its own ground, never below the terrain
@@ -294,8 +383,13 @@ impl Domain {
             let isa = simd::active();
             let (near, js) = (&mut near.0, &mut near.1);
             js.clear();
-            f.grid
-                .for_each_neighbour_on(isa, &f.pos, local, k.h2, |j, _, _| js.push(j as u32));
+            let picked = around.is_some_and(|(a, to_centre)| {
+                a.pick(isa, &f.grid, &f.pos, local, to_centre, k.h2, js)
+            });
+            if !picked {
+                f.grid
+                    .for_each_neighbour_on(isa, &f.pos, local, k.h2, |j, _, _| js.push(j as u32));
+            }
             near.gather(js, (&f.pos, &f.vel, &f.density), local, 2.0 * k.h);
             // Weights (h² − r²)³, poly6 without its constant, which cancels.
             // Positions relative to the point.
@@ -465,6 +559,37 @@ pub struct Probe {
     pub drag_coefficient: f32,
 }
 
+/// The probes are read as a group (one query of the grid for all of them,
+/// [`Around`]) where they lie within this fraction of the support of their
+/// centre: there the group's particles number at most (1.6)³ ≈ 4 times a
+/// point's, fewer to test than a query's 125 cells hold.
+const GROUP_SPREAD: f32 = 0.5;
+
+impl Domain {
+    /// The offset from each of `probes` to their centre (world; in 2D
+    /// along x and z only) and how far from the centre, in the fluid's
+    /// frame, a probe may lie and pick its neighbours from the group's
+    /// particles; `None` where they are too few or too far apart to pay.
+    fn probe_group(&self, probes: &[Probe]) -> Option<(impl Fn(DVec3) -> Vec3, f32)> {
+        let sim = self.sim().ok()?;
+        if probes.len() < 2 || !probes.iter().all(|p| p.position.is_finite()) {
+            return None;
+        }
+        let two_d = sim.two_d();
+        let flat = move |p: DVec3| if two_d { DVec3::new(p.x, 0.0, p.z) } else { p };
+        let centre = probes.iter().map(|p| flat(p.position)).sum::<DVec3>() / probes.len() as f64;
+        let reach = probes
+            .iter()
+            .map(|p| flat(p.position).distance(centre))
+            .fold(0.0, f64::max) as f32;
+        let h = sim.params.kernels.h;
+        // A tenth of the support more: the fluid's frame follows its own
+        // ground, so the probes' heights in it differ a little from theirs.
+        let to_centre = move |p: DVec3| (centre - flat(p)).as_vec3();
+        (reach <= GROUP_SPREAD * h).then_some((to_centre, reach + 0.1 * h))
+    }
+}
+
 /// Aerodynamic force of the wind on a set of probes.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Force {
@@ -497,39 +622,55 @@ impl Domain {
         let mut area = 0.0f64;
         let mut wind_sum = glam::DVec3::ZERO;
         let mut farthest = (0usize, 0.0f64);
-        for (i, p) in probes.iter().enumerate() {
-            if !(p.area_m2.is_finite() && p.area_m2 >= 0.0) {
-                return Err(crate::error::Error::invalid(format!(
-                    "probes[{i}].area_m2 is {}",
-                    p.area_m2
-                )));
+        // Probes that lie close together (a wing's, an airframe's) read the
+        // fluid particles about them from one query of the grid.
+        let group = self.probe_group(probes);
+        AROUND.with_borrow_mut(|around| {
+            if let Some((_, spread)) = &group {
+                around.reset(*spread);
             }
-            if !(p.drag_coefficient.is_finite() && p.drag_coefficient >= 0.0) {
-                return Err(crate::error::Error::invalid(format!(
-                    "probes[{i}].drag_coefficient is {}",
-                    p.drag_coefficient
-                )));
+            for (i, p) in probes.iter().enumerate() {
+                if !(p.area_m2.is_finite() && p.area_m2 >= 0.0) {
+                    return Err(crate::error::Error::invalid(format!(
+                        "probes[{i}].area_m2 is {}",
+                        p.area_m2
+                    )));
+                }
+                if !(p.drag_coefficient.is_finite() && p.drag_coefficient >= 0.0) {
+                    return Err(crate::error::Error::invalid(format!(
+                        "probes[{i}].drag_coefficient is {}",
+                        p.drag_coefficient
+                    )));
+                }
+                let to_centre = group.as_ref().map(|(to_centre, _)| to_centre(p.position));
+                let s = self
+                    .sample_in(
+                        p.position,
+                        Fields::WIND,
+                        to_centre.map(|t| (&mut *around, t)),
+                    )
+                    .map_err(|e| {
+                        crate::error::Error::new(e.kind, format!("probes[{i}]: {}", e.message))
+                    })?;
+                let rel = (s.wind - velocity).as_dvec3();
+                let f = rel
+                    * (0.5
+                        * s.density as f64
+                        * p.drag_coefficient as f64
+                        * p.area_m2 as f64
+                        * rel.length());
+                let arm = p.position - reference;
+                force += f;
+                moment += arm.cross(f);
+                let reach = arm.length();
+                if reach > farthest.1 {
+                    farthest = (i, reach);
+                }
+                wind_sum += s.wind.as_dvec3() * p.area_m2 as f64;
+                area += p.area_m2 as f64;
             }
-            let s = self.sample_fields(p.position, Fields::WIND).map_err(|e| {
-                crate::error::Error::new(e.kind, format!("probes[{i}]: {}", e.message))
-            })?;
-            let rel = (s.wind - velocity).as_dvec3();
-            let f = rel
-                * (0.5
-                    * s.density as f64
-                    * p.drag_coefficient as f64
-                    * p.area_m2 as f64
-                    * rel.length());
-            let arm = p.position - reference;
-            force += f;
-            moment += arm.cross(f);
-            let reach = arm.length();
-            if reach > farthest.1 {
-                farthest = (i, reach);
-            }
-            wind_sum += s.wind.as_dvec3() * p.area_m2 as f64;
-            area += p.area_m2 as f64;
-        }
+            Ok(())
+        })?;
         let mut out = Force {
             force: force.as_vec3(),
             moment: moment.as_vec3(),
@@ -615,6 +756,99 @@ mod tests {
             }
         }
         out
+    }
+
+    /// The force on probes read as a group ([`Around`]) is the one their
+    /// own samples give, to the bit: over a slope (the fluid's frame does
+    /// not follow the terrain exactly), with and without the boundary
+    /// layer's wall function, a group across the lid's fade and across the
+    /// wall function's level, one too spread to be grouped, and in 2D.
+    #[test]
+    fn probes_read_as_a_group_feel_the_force_of_their_own_samples() {
+        for (dim, flags) in [
+            (Dim::Three, crate::Flags(0)),
+            (Dim::Three, crate::Flags::BOUNDARY_LAYER),
+            (Dim::Two, crate::Flags(0)),
+        ] {
+            let mut cfg = Config::default();
+            cfg.dim = dim;
+            cfg.flags = cfg.flags.with(flags, true);
+            cfg.particle_spacing_m = 10.0;
+            cfg.half_extent_x_m = 100.0;
+            cfg.half_extent_y_m = 100.0;
+            cfg.height_m = 150.0;
+            let mut d = Domain::new(cfg).unwrap();
+            let slope = HeightField::from_fn(81, 81, 50.0, -2000.0, -2000.0, |x, y| {
+                0.2 * x + 0.05 * y + 100.0
+            });
+            d.load_heightmap(slope.unwrap()).unwrap();
+            d.perturb(3.0, 7).unwrap();
+            impose(&mut d, |p, i| {
+                Vec3::new(
+                    10.0 + 0.02 * p.z,
+                    (i % 7) as f32 - 3.0,
+                    0.01 * p.x + (i % 5) as f32,
+                )
+            });
+            let h = d.config().support_radius();
+            let ground = d.terrain_height(0.0, 0.0).unwrap();
+            let span = |z: f64, across: f64| -> Vec<Probe> {
+                (0..32)
+                    .map(|k| Probe {
+                        position: DVec3::new(
+                            (k as f64 - 15.5) / 31.0 * across,
+                            3.0 * (k % 3) as f64,
+                            ground + z + (k % 4) as f64,
+                        ),
+                        area_m2: 0.5 + 0.01 * k as f32,
+                        drag_coefficient: 0.1,
+                    })
+                    .collect()
+            };
+            let lid_top = d.column_top_at(0.0, 0.0).unwrap() - ground;
+            let (v, reference) = (
+                Vec3::new(25.0, -2.0, 1.0),
+                DVec3::new(0.0, 0.0, ground + 60.0),
+            );
+            let mut grouped = 0;
+            for (z, across) in [
+                (60.0, 16.0),
+                (3.0, 12.0),
+                (lid_top - 2.0, 14.0),
+                (60.0, 4.0 * h),
+            ] {
+                let probes = span(z, across);
+                grouped += usize::from(d.probe_group(&probes).is_some());
+                let got = d.force(&probes, v, reference).unwrap();
+                let (mut force, mut moment) = (glam::DVec3::ZERO, glam::DVec3::ZERO);
+                for p in &probes {
+                    let s = d.sample_fields(p.position, Fields::WIND).unwrap();
+                    let rel = (s.wind - v).as_dvec3();
+                    let f = rel
+                        * (0.5
+                            * s.density as f64
+                            * p.drag_coefficient as f64
+                            * p.area_m2 as f64
+                            * rel.length());
+                    force += f;
+                    moment += (p.position - reference).cross(f);
+                }
+                assert_eq!(
+                    got.force,
+                    force.as_vec3(),
+                    "{dim:?} {flags:?} at {z} m across {across} m"
+                );
+                assert_eq!(
+                    got.moment,
+                    moment.as_vec3(),
+                    "{dim:?} {flags:?} at {z} m across {across} m"
+                );
+            }
+            assert_eq!(
+                grouped, 3,
+                "{dim:?}: the spread span is not grouped, the others are"
+            );
+        }
     }
 
     #[test]

@@ -49,19 +49,27 @@ impl Near {
             self.rho.resize(n, 0.0);
         }
         self.len = n;
+        // Every slice cut to the length its loop runs over, so that the
+        // compiler checks no bound per neighbour but the one index.
+        let m = js.len();
+        let (vel, density) = (&vel[..pos.len()], &density[..pos.len()]);
         let [rx, ry, rz] = &mut self.r;
         let [vx, vy, vz] = &mut self.v;
         let (rx, ry, rz) = (&mut rx[..n], &mut ry[..n], &mut rz[..n]);
         let (vx, vy, vz) = (&mut vx[..n], &mut vy[..n], &mut vz[..n]);
         let rho = &mut self.rho[..n];
-        for (t, &j) in js.iter().enumerate() {
-            let j = j as usize;
-            let (p, v) = (pos[j] - at, vel[j]);
-            (rx[t], ry[t], rz[t]) = (p.x, p.y, p.z);
-            (vx[t], vy[t], vz[t]) = (v.x, v.y, v.z);
-            rho[t] = density[j];
+        {
+            let (rx, ry, rz) = (&mut rx[..m], &mut ry[..m], &mut rz[..m]);
+            let (vx, vy, vz, rho) = (&mut vx[..m], &mut vy[..m], &mut vz[..m], &mut rho[..m]);
+            for t in 0..m {
+                let j = js[t] as usize;
+                let (p, v) = (pos[j] - at, vel[j]);
+                (rx[t], ry[t], rz[t]) = (p.x, p.y, p.z);
+                (vx[t], vy[t], vz[t]) = (v.x, v.y, v.z);
+                rho[t] = density[j];
+            }
         }
-        for t in js.len()..n {
+        for t in m..n {
             (rx[t], ry[t], rz[t]) = (beyond, 0.0, 0.0);
             (vx[t], vy[t], vz[t]) = (0.0, 0.0, 0.0);
             rho[t] = 0.0;

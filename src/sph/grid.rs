@@ -273,6 +273,51 @@ impl CellGrid {
         a[1] == b[1] && a[2] == b[2] && b[0] >= a[0] && b[0] < a[0] + RUN
     }
 
+    /// Calls `f(j)` for every sorted particle j with |xi − xj|² < `radius2`,
+    /// for a radius of any size (a query of [`CellGrid::for_each_neighbour`]
+    /// reaches the grid's radius at most). Like a query's hits, the
+    /// particles come in increasing index order (the cells' keys run along
+    /// x, then y, then z, and the rows are scanned in that order), so the
+    /// hits of a query about a point near `xi` are the particles here that
+    /// lie within its radius, in the same order.
+    pub fn for_each_within(&self, pos: &[Vec3], xi: Vec3, radius2: f32, mut f: impl FnMut(usize)) {
+        if self.beyond(xi, radius2) {
+            return;
+        }
+        let reach = (radius2.sqrt() * self.inv_cell) as usize + 1;
+        self.for_each_range_along(xi, reach, 1, |range| {
+            for j in range {
+                if (xi - pos[j]).length_squared() < radius2 {
+                    f(j);
+                }
+            }
+        });
+    }
+
+    /// The particles within √`radius2` of `xi` ([`CellGrid::for_each_within`],
+    /// in its order) into `out`; false, with `out` unusable, where they do
+    /// not fit.
+    pub(crate) fn gather_within(
+        &self,
+        pos: &[Vec3],
+        xi: Vec3,
+        radius2: f32,
+        out: &mut Candidates,
+    ) -> bool {
+        out.len = 0;
+        let mut fits = true;
+        self.for_each_within(pos, xi, radius2, |j| {
+            let k = out.len;
+            fits &= k < CANDIDATES;
+            if fits {
+                let p = pos[j];
+                (out.x[k], out.y[k], out.z[k], out.index[k]) = (p.x, p.y, p.z, j as u32);
+                out.len = k + 1;
+            }
+        });
+        fits
+    }
+
     /// Cells a query of radius √`radius2` must reach: two points closer than
     /// r lie at most ⌊r/cell⌋ + 1 cells apart along each axis. A query for
     /// less than the grid's radius (the set exchange's spacing-sized ones)
@@ -714,6 +759,52 @@ mod tests {
             most = most.max(got.len());
         }
         assert!(most > 4 * HITS, "{most} hits at most");
+    }
+
+    /// A query of any radius finds every particle within it and no other,
+    /// in increasing index order, so that a narrower query's hits about a
+    /// point nearby are those of its particles within the narrower radius,
+    /// in the same order.
+    #[test]
+    fn a_wide_query_holds_the_narrow_queries_about_it_in_their_order() {
+        let mut s = 5u32;
+        let mut rand = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1 << 24) as f32
+        };
+        let pos: Vec<Vec3> = (0..6000)
+            .map(|_| Vec3::new(rand(), rand(), rand() * 0.5) * 10.0)
+            .collect();
+        let (radius, mut perm) = (1.0f32, Vec::new());
+        let mut grid = CellGrid::default();
+        grid.build(&pos, radius, false, &mut perm);
+        let pos: Vec<Vec3> = perm.iter().map(|&k| pos[k as usize]).collect();
+        for (centre, wide) in [
+            (Vec3::new(5.0, 5.0, 2.5), 1.5f32),
+            (Vec3::new(0.2, 9.5, 0.1), 2.6),
+            (Vec3::new(5.0, 5.0, 2.5), 40.0),
+            (Vec3::new(-20.0, 5.0, 2.5), 3.0),
+        ] {
+            let mut got = Vec::new();
+            grid.for_each_within(&pos, centre, wide * wide, |j| got.push(j));
+            let all: Vec<usize> = (0..pos.len())
+                .filter(|&j| (centre - pos[j]).length_squared() < wide * wide)
+                .collect();
+            assert_eq!(got, all, "within {wide} of {centre}");
+            for _ in 0..20 {
+                let off =
+                    (Vec3::new(rand(), rand(), rand()) - 0.5) * 2.0 * (wide - radius) / 3f32.sqrt();
+                let xi = centre + off;
+                let mut hits = Vec::new();
+                grid.for_each_neighbour(&pos, xi, radius * radius, |j, _, _| hits.push(j));
+                let picked: Vec<usize> = got
+                    .iter()
+                    .copied()
+                    .filter(|&j| (xi - pos[j]).length_squared() < radius * radius)
+                    .collect();
+                assert_eq!(hits, picked, "about {xi}");
+            }
+        }
     }
 
     /// Every path the CPU can take ([`Isa::ALL`]) finds, among a run's
