@@ -12,6 +12,7 @@
 //!     cargo run --release --example bench -- skin [fast|balanced]   # how long a list with a skin would serve
 //!     cargo run --release --example bench -- moving   # the FDM demo's load: fixed, then following an aircraft
 //!     cargo run --release --example bench -- fingerprint   # a hash of pine's state after 300 substeps
+//!     cargo run --release --example bench -- resume fast 5   # 5 substeps from pine's developed flow (saved once)
 
 use std::time::Instant;
 use windsph::ffi::*;
@@ -386,6 +387,54 @@ fn developed(only: &[String]) {
     }
 }
 
+/// `resume [fast|balanced] [substeps]`: [`developed_pine`] at the preset,
+/// computed once on two threads and saved under `target/` (the state after
+/// 30 s of flow), then `substeps` substeps from it on one thread, timed.
+/// For an instruction profile of a developed substep, which would take an
+/// hour to reach under a profiler:
+///
+///     valgrind --tool=callgrind --collect-atstart=no \
+///         --toggle-collect='windsph::sim::wcsph::substep*' \
+///         target/release/examples/bench resume fast 4
+#[allow(dead_code)] // as `main`
+fn resume(args: &[String]) {
+    let name = args.first().map_or("fast", String::as_str);
+    let preset = match name {
+        "fast" => Preset::Fast,
+        "balanced" => Preset::Balanced,
+        other => panic!("resume: preset {other:?}; fast or balanced"),
+    };
+    let substeps: usize = args
+        .get(1)
+        .map_or(5, |n| n.parse().expect("resume: a count of substeps"));
+    let file = format!(
+        "{}/target/pine-developed-{name}.state",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    if !std::path::Path::new(&file).exists() {
+        let d = developed_pine(Config::preset(preset));
+        let mut out = std::fs::File::create(&file).unwrap();
+        d.save_state(&mut out).unwrap();
+        println!("saved {file}");
+    }
+    // `pine_750`'s, on one thread.
+    let mut cfg = Config::preset(preset);
+    (cfg.half_extent_x_m, cfg.half_extent_y_m, cfg.threads) = (750.0, 750.0, 1);
+    let mut d = Domain::new(cfg).unwrap();
+    pine(&mut d);
+    d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
+    d.restore_state(&mut std::fs::File::open(&file).unwrap())
+        .unwrap();
+    let t = Instant::now();
+    for _ in 0..substeps {
+        d.substep(1.0).unwrap();
+    }
+    println!(
+        "pine {name}, developed: {substeps} substeps on one thread, {:.1} ms each",
+        t.elapsed().as_secs_f64() * 1e3 / substeps as f64
+    );
+}
+
 /// Each instruction-set path ([`Isa`]) the CPU can take, on `pine`'s
 /// developed flow (as [`developed`]): the paths alternated substep by
 /// substep over the next 20 s of flow, so that every path sees the same
@@ -702,6 +751,11 @@ fn main() {
     }
     if std::env::args().any(|a| a == "moving") {
         moving();
+        return;
+    }
+    if std::env::args().any(|a| a == "resume") {
+        let args: Vec<String> = std::env::args().skip(2).collect();
+        resume(&args);
         return;
     }
     if std::env::args().any(|a| a == "developed") {
