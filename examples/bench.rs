@@ -411,20 +411,25 @@ fn resume(args: &[String]) {
         "{}/target/pine-developed-{name}.state",
         env!("CARGO_MANIFEST_DIR")
     );
-    if !std::path::Path::new(&file).exists() {
-        let d = developed_pine(Config::preset(preset));
-        let mut out = std::fs::File::create(&file).unwrap();
-        d.save_state(&mut out).unwrap();
-        println!("saved {file}");
-    }
     // `pine_750`'s, on one thread.
     let mut cfg = Config::preset(preset);
     (cfg.half_extent_x_m, cfg.half_extent_y_m, cfg.threads) = (750.0, 750.0, 1);
     let mut d = Domain::new(cfg).unwrap();
     pine(&mut d);
     d.set_global_wind(Vec3::new(12.0, 0.0, 0.0)).unwrap();
-    d.restore_state(&mut std::fs::File::open(&file).unwrap())
-        .unwrap();
+    let restore = |d: &mut Domain| {
+        let mut input = std::fs::File::open(&file).ok()?;
+        d.restore_state(&mut input).ok()
+    };
+    // A state saved by another version (or none yet) is made anew.
+    if restore(&mut d).is_none() {
+        let developed = developed_pine(Config::preset(preset));
+        developed
+            .save_state(&mut std::fs::File::create(&file).unwrap())
+            .unwrap();
+        println!("saved {file}");
+        restore(&mut d).expect("the state just saved");
+    }
     let t = Instant::now();
     for _ in 0..substeps {
         d.substep(1.0).unwrap();
