@@ -208,7 +208,9 @@ impl Around {
             let c = local + to_centre;
             (c, grid.gather_within(pos, c, reach * reach, near))
         });
-        if !fits || (local - centre).length_squared() > self.spread * self.spread {
+        // Written so that a NaN distance takes the point's own query.
+        let within = (local - centre).length_squared() <= self.spread * self.spread;
+        if !(fits && within) {
             return false;
         }
         // The distance test of the grid's queries, in its order.
@@ -578,10 +580,12 @@ impl Domain {
         let two_d = sim.two_d();
         let flat = move |p: DVec3| if two_d { DVec3::new(p.x, 0.0, p.z) } else { p };
         let centre = probes.iter().map(|p| flat(p.position)).sum::<DVec3>() / probes.len() as f64;
+        // Far apart, or so far out that the centre overflows: not a group.
         let reach = probes
             .iter()
             .map(|p| flat(p.position).distance(centre))
-            .fold(0.0, f64::max) as f32;
+            .try_fold(0.0f64, |most, d| (d <= f64::MAX).then(|| most.max(d)))?
+            as f32;
         let h = sim.params.kernels.h;
         // A tenth of the support more: the fluid's frame follows its own
         // ground, so the probes' heights in it differ a little from theirs.
@@ -848,6 +852,14 @@ mod tests {
                 grouped, 3,
                 "{dim:?}: the spread span is not grouped, the others are"
             );
+            // Probes so far out that their centre or its distances overflow
+            // are no group (and the force reads each probe's own sample).
+            for far in [[1e308, -1e308], [1e308, 1e308]] {
+                let mut probes = span(60.0, 16.0);
+                (probes[0].position.x, probes[1].position.x) = (far[0], far[1]);
+                assert!(d.probe_group(&probes).is_none(), "{far:?}");
+                let _ = d.force(&probes, v, reference);
+            }
         }
     }
 
