@@ -17,6 +17,7 @@ use crate::terrain::{ColumnTop, Dem, GeoOrigin, HeightField, Placement};
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
 mod checkpoint;
+mod view;
 
 pub use crate::sim::{MAX_POOL_LAYERS, REBASE_DISTANCE_M};
 /// Longest `dt` one `step` call accepts, s.
@@ -74,6 +75,46 @@ impl Domain {
     }
 }
 
+/// The checks of [`Domain::set_global_wind`]'s argument.
+pub(crate) fn check_wind(wind: Vec3) -> Result<()> {
+    for (name, v) in [
+        ("wind[0]", wind.x),
+        ("wind[1]", wind.y),
+        ("wind[2]", wind.z),
+    ] {
+        finite(name, v as f64)?;
+        if v.abs() > 1000.0 {
+            return Err(Error::invalid(format!(
+                "{name} is {v} m/s; at most 1000 m/s"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The checks of [`Domain::set_center`]'s arguments.
+pub(crate) fn check_center(x: f64, y: f64) -> Result<()> {
+    finite("x", x)?;
+    finite("y", y)?;
+    if x.abs() > 1.0e8 || y.abs() > 1.0e8 {
+        return Err(Error::invalid(format!(
+            "center ({x}, {y}) is more than 1e8 m from the origin"
+        )));
+    }
+    Ok(())
+}
+
+/// The checks of [`Domain::step`]'s argument.
+pub(crate) fn check_dt(dt_s: f64) -> Result<()> {
+    finite("dt_s", dt_s)?;
+    if dt_s <= 0.0 || dt_s > MAX_STEP_S {
+        return Err(Error::invalid(format!(
+            "dt_s is {dt_s}; it must be within (0, {MAX_STEP_S}] s"
+        )));
+    }
+    Ok(())
+}
+
 /// The error of a call that needs terrain before any was loaded.
 fn no_terrain() -> Error {
     Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded")
@@ -91,7 +132,8 @@ pub struct Domain {
     cfg: Config,
     sim: Option<Sim>,
     wind: Vec3,
-    pool: rayon::ThreadPool,
+    /// Shared with the domain's views ([`Domain::view`]).
+    pool: std::sync::Arc<rayon::ThreadPool>,
     /// Geodetic origin of the local frame: set explicitly, or the centre of
     /// the last geographic grid loaded.
     geo: Option<GeoOrigin>,
@@ -104,6 +146,9 @@ pub struct Domain {
     pub(crate) sim_time: f64,
     pub(crate) substeps_last: u32,
     pub(crate) substeps_total: u64,
+    /// A view's statistics, taken from the domain it copies (a view holds
+    /// no ghosts to count); None for a domain that steps.
+    view_stats: Option<Stats>,
 }
 
 impl std::fmt::Debug for Domain {
@@ -128,13 +173,14 @@ impl Domain {
             cfg,
             sim: None,
             wind: Vec3::ZERO,
-            pool,
+            pool: std::sync::Arc::new(pool),
             geo: None,
             geo_source: None,
             pending: 0.0,
             sim_time: 0.0,
             substeps_last: 0,
             substeps_total: 0,
+            view_stats: None,
         })
     }
 
@@ -270,7 +316,9 @@ impl Domain {
             )
         });
         let column_capacity = column_capacity(&ground, &top, &region, two_d.then_some(center.y));
+        static PLACEMENTS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let mut sim = Sim {
+            generation: PLACEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             terrain,
             ground,
             top,
@@ -344,18 +392,7 @@ impl Domain {
     /// outside the simulated column only. In 2D, y is ignored. Before the first
     /// step the SPH particles are set moving with it too.
     pub fn set_global_wind(&mut self, wind: Vec3) -> Result<()> {
-        for (name, v) in [
-            ("wind[0]", wind.x),
-            ("wind[1]", wind.y),
-            ("wind[2]", wind.z),
-        ] {
-            finite(name, v as f64)?;
-            if v.abs() > 1000.0 {
-                return Err(Error::invalid(format!(
-                    "{name} is {v} m/s; at most 1000 m/s"
-                )));
-            }
-        }
+        check_wind(wind)?;
         let wind = if self.cfg.dim == Dim::Two {
             Vec3::new(wind.x, 0.0, wind.z)
         } else {
@@ -407,13 +444,7 @@ impl Domain {
     /// region where it was, less than half a spacing away. A longer move
     /// (and in 2D any change of y, another slice) takes effect at once.
     pub fn set_center(&mut self, x: f64, y: f64) -> Result<()> {
-        finite("x", x)?;
-        finite("y", y)?;
-        if x.abs() > 1.0e8 || y.abs() > 1.0e8 {
-            return Err(Error::invalid(format!(
-                "center ({x}, {y}) is more than 1e8 m from the origin"
-            )));
-        }
+        check_center(x, y)?;
         let sim = self.sim.as_mut().ok_or_else(no_terrain)?;
         self.pool.install(|| sim.request_center(DVec2::new(x, y)));
         Ok(())
@@ -449,12 +480,7 @@ impl Domain {
     /// rest of `dt_s` is dropped); `Unstable` when a non-finite value
     /// appeared (the domain was re-initialised from the global wind).
     pub fn step(&mut self, dt_s: f64) -> Result<()> {
-        finite("dt_s", dt_s)?;
-        if dt_s <= 0.0 || dt_s > MAX_STEP_S {
-            return Err(Error::invalid(format!(
-                "dt_s is {dt_s}; it must be within (0, {MAX_STEP_S}] s"
-            )));
-        }
+        check_dt(dt_s)?;
         self.sim()?;
         self.pending += dt_s;
         let mut taken = 0u32;
@@ -523,6 +549,9 @@ impl Domain {
 
     /// Counters and extremes of the current state.
     pub fn stats(&self) -> Stats {
+        if let Some(s) = self.view_stats {
+            return s;
+        }
         let mut s = Stats {
             sim_time_s: self.sim_time,
             substeps_last: self.substeps_last,

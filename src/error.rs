@@ -22,6 +22,10 @@ pub enum ErrorKind {
     Unstable,
     /// An allocation the request needs is larger than the library accepts.
     OutOfMemory,
+    /// Background work is in flight: fetch its results first.
+    Busy,
+    /// A bug: the background work panicked.
+    Internal,
 }
 
 /// An error with its kind and a message naming the argument and value.

@@ -40,6 +40,7 @@
 //! assert!((s.wind.x - 10.0).abs() < 0.5);
 //! ```
 
+pub mod background;
 pub mod boundary;
 pub mod config;
 pub mod domain;
@@ -50,6 +51,7 @@ pub(crate) mod sim;
 pub mod sph;
 pub mod terrain;
 
+pub use background::Background;
 pub use config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver, Wall};
 pub use domain::{Domain, GhostView, Particles, Stats};
 pub use error::{Error, ErrorKind, Result};

@@ -4,6 +4,9 @@
 //! wrapping, the ghosts' interpolation and the neighbour lists, which every
 //! substep rebuilds), once the arrays and the lists have grown.
 //!
+//! The same holds for background stepping (`Background::simulate` and
+//! `fetch_results`), the worker's publishing of its views included.
+//!
 //! The calling thread hands each substep to the pool (`ThreadPool::install`),
 //! whose queue for jobs from outside (crossbeam's `Injector`) takes a new
 //! block of 63 slots (about 1.5 KB) every 63 hand-offs: at most one
@@ -12,7 +15,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use windsph::glam::Vec3;
-use windsph::{Config, Domain, HeightField, Solver};
+use windsph::{Background, Config, Domain, HeightField, Solver};
 
 struct Counting;
 static ARMED: AtomicBool = AtomicBool::new(false);
@@ -110,5 +113,56 @@ fn no_heap_allocation_in_the_substep_after_warm_up() {
              {ARMED_SUBSTEPS} substeps; the pool's queue takes at most {blocks} blocks of at most {QUEUE_BLOCK_BYTES} bytes"
         );
         eprintln!("{solver:?}: calling thread {n} allocations, largest {largest} bytes");
+
+        // Background stepping: the worker's hand-offs, its publishing into
+        // the views and the caller's simulate and fetch allocate nothing
+        // once the views exist. The centre is set every frame, as
+        // following an aircraft does, but stays put: a region that moves
+        // over new terrain may need more ghosts, and its arrays grow.
+        let bg = Background::new(d);
+        let frame = |_: usize| {
+            bg.set_center(0.0, 0.0).unwrap();
+            bg.simulate(1.0 / 20.0).unwrap();
+            assert!(bg.fetch_results(true).unwrap());
+        };
+        for k in 0..WARM_FRAMES {
+            frame(k);
+        }
+        let substeps_before = bg.read().stats().substeps_total;
+        for counter in [&POOL, &POOL_BYTES, &CALLER, &CALLER_LARGEST] {
+            counter.store(0, Ordering::SeqCst);
+        }
+        ARMED.store(true, Ordering::SeqCst);
+        for k in WARM_FRAMES..WARM_FRAMES + ARMED_FRAMES {
+            frame(k);
+        }
+        ARMED.store(false, Ordering::SeqCst);
+        let substeps = (bg.read().stats().substeps_total - substeps_before) as usize;
+        assert!(substeps > 0, "no substep in {ARMED_FRAMES} frames");
+        let (n, bytes) = (
+            POOL.load(Ordering::SeqCst),
+            POOL_BYTES.load(Ordering::SeqCst),
+        );
+        assert_eq!(
+            n, 0,
+            "{solver:?}, background: {n} allocations ({bytes} bytes) on the pool's threads in {ARMED_FRAMES} frames"
+        );
+        let (n, largest) = (
+            CALLER.load(Ordering::SeqCst),
+            CALLER_LARGEST.load(Ordering::SeqCst),
+        );
+        // A hand-off per substep and one per frame's set_center.
+        let blocks = (substeps + ARMED_FRAMES).div_ceil(QUEUE_BLOCK_SLOTS);
+        assert!(
+            n <= blocks && largest <= QUEUE_BLOCK_BYTES,
+            "{solver:?}, background: {n} allocations (the largest {largest} bytes) off the pool in \
+             {ARMED_FRAMES} frames of {substeps} substeps; the pool's queue takes at most {blocks} blocks"
+        );
+        eprintln!("{solver:?}, background: {n} allocations off the pool, largest {largest} bytes, {substeps} substeps");
     }
 }
+
+/// Frames of background stepping before counting.
+const WARM_FRAMES: usize = 60;
+/// Frames of background stepping counted.
+const ARMED_FRAMES: usize = 60;

@@ -3,13 +3,14 @@
 
 use super::error;
 use super::types::*;
+use crate::background::Background;
 use crate::config::{Config, Dim, Flags, GhostLayout, Preset, PressureKernel, Solver, Wall};
 use crate::domain::{Domain, Stats};
 use crate::error::Error;
 use crate::sample::{Fields, Probe, Sample, Source};
 use crate::terrain::HeightField;
 use glam::{DVec3, Vec3};
-use std::ffi::c_char;
+use std::ffi::{c_char, c_int};
 
 /// Most probes or sample points one call accepts.
 const MAX_BATCH: usize = 1 << 24;
@@ -35,6 +36,7 @@ pub extern "C" fn wsph_status_name(status: WsphStatus) -> *const c_char {
         WSPH_ERR_UNSTABLE => "WSPH_ERR_UNSTABLE\0",
         WSPH_ERR_OUT_OF_MEMORY => "WSPH_ERR_OUT_OF_MEMORY\0",
         WSPH_ERR_INTERNAL => "WSPH_ERR_INTERNAL\0",
+        WSPH_ERR_BUSY => "WSPH_ERR_BUSY\0",
         _ => "WSPH_ERR_UNKNOWN\0",
     };
     name.as_ptr() as *const c_char
@@ -253,7 +255,9 @@ pub unsafe extern "C" fn wsph_domain_create(
             Err((status, message)) => return error::set(status, message),
         };
         let domain = try_ffi!(Domain::new(config).map_err(|e| rename(e, "", "cfg: ")));
-        let handle = Box::into_raw(Box::new(WsphDomain { inner: domain }));
+        let handle = Box::into_raw(Box::new(WsphDomain {
+            inner: Background::new(domain),
+        }));
         // SAFETY: checked non-NULL.
         unsafe { out.write(handle) };
         WSPH_OK
@@ -271,7 +275,9 @@ fn rename(mut e: Error, from: &str, to: &str) -> Error {
     e
 }
 
-/// Frees a domain and everything it holds. NULL is ignored.
+/// Frees a domain and everything it holds. NULL is ignored. With work of
+/// `wsph_domain_simulate` in flight, waits for it first; the worker thread
+/// is joined before this returns.
 ///
 /// # Safety
 /// `d` must be NULL or a pointer from `wsph_domain_create` not yet destroyed.
@@ -338,8 +344,8 @@ pub unsafe extern "C" fn wsph_domain_load_heightmap(
             origin_y_m
         ));
         // SAFETY: checked non-NULL; a live domain.
-        let d = unsafe { &mut *d };
-        try_ffi!(d.inner.load_heightmap(terrain));
+        let d = unsafe { &*d };
+        try_ffi!(d.inner.with_domain(|d| d.load_heightmap(terrain)));
         WSPH_OK
     })
 }
@@ -381,8 +387,8 @@ pub unsafe extern "C" fn wsph_domain_load_heightmap_file(
             }
         };
         // SAFETY: checked non-NULL; a live domain.
-        let d = unsafe { &mut *d };
-        try_ffi!(d.inner.load_heightmap_file(path));
+        let d = unsafe { &*d };
+        try_ffi!(d.inner.with_domain(|d| d.load_heightmap_file(path)));
         WSPH_OK
     })
 }
@@ -402,7 +408,9 @@ pub unsafe extern "C" fn wsph_domain_set_geo_origin(
     ffi_guard!({
         check_null!(d);
         // SAFETY: checked non-NULL; a live domain.
-        try_ffi!(unsafe { &mut *d }.inner.set_geo_origin(lat_deg, lon_deg));
+        try_ffi!(unsafe { &*d }
+            .inner
+            .with_domain(|d| d.set_geo_origin(lat_deg, lon_deg)));
         WSPH_OK
     })
 }
@@ -425,7 +433,10 @@ pub unsafe extern "C" fn wsph_domain_geo_to_local(
     ffi_guard!({
         check_null!(d, out_xyz);
         // SAFETY: checked non-NULL; a live domain.
-        let p = try_ffi!(unsafe { &*d }.inner.geo_to_local(lat_deg, lon_deg, alt_m));
+        let p = try_ffi!(unsafe { &*d }
+            .inner
+            .read()
+            .geo_to_local(lat_deg, lon_deg, alt_m));
         // SAFETY: checked non-NULL; the caller provides 3 doubles.
         unsafe { std::ptr::copy_nonoverlapping([p.x, p.y, p.z].as_ptr(), out_xyz, 3) };
         WSPH_OK
@@ -449,7 +460,7 @@ pub unsafe extern "C" fn wsph_domain_local_to_geo(
     ffi_guard!({
         check_null!(d, out_lat_deg, out_lon_deg);
         // SAFETY: checked non-NULL; a live domain.
-        let (lat, lon) = try_ffi!(unsafe { &*d }.inner.local_to_geo(x, y));
+        let (lat, lon) = try_ffi!(unsafe { &*d }.inner.read().local_to_geo(x, y));
         // SAFETY: checked non-NULL.
         unsafe {
             out_lat_deg.write(lat);
@@ -473,7 +484,7 @@ pub unsafe extern "C" fn wsph_domain_terrain_height(
     ffi_guard!({
         check_null!(d, out_z);
         // SAFETY: checked non-NULL; a live domain.
-        let z = try_ffi!(unsafe { &*d }.inner.terrain_height(x, y));
+        let z = try_ffi!(unsafe { &*d }.inner.read().terrain_height(x, y));
         // SAFETY: checked non-NULL.
         unsafe { out_z.write(z) };
         WSPH_OK
@@ -494,7 +505,7 @@ pub unsafe extern "C" fn wsph_domain_set_global_wind(
         // SAFETY: the caller provides 3 floats.
         let w = unsafe { std::slice::from_raw_parts(wind_mps, 3) };
         // SAFETY: checked non-NULL; a live domain.
-        try_ffi!(unsafe { &mut *d }
+        try_ffi!(unsafe { &*d }
             .inner
             .set_global_wind(Vec3::new(w[0], w[1], w[2]))
             .map_err(|e| rename(e, "wind[", "wind_mps[")));
@@ -515,12 +526,16 @@ pub unsafe extern "C" fn wsph_domain_set_center(d: *mut WsphDomain, x: f64, y: f
     ffi_guard!({
         check_null!(d);
         // SAFETY: checked non-NULL; a live domain.
-        try_ffi!(unsafe { &mut *d }.inner.set_center(x, y));
+        try_ffi!(unsafe { &*d }.inner.set_center(x, y));
         WSPH_OK
     })
 }
 
-/// Advances `dt_s` seconds, substepping as stability needs.
+/// Advances `dt_s` seconds on the caller's thread, substepping as
+/// stability needs: `wsph_domain_simulate` and a blocking
+/// `wsph_domain_fetch_results` in one call, to the bit. With work of
+/// `wsph_domain_simulate` in flight it first waits for it and publishes it,
+/// and returns that work's error if it failed (then nothing more is stepped).
 ///
 /// # Safety
 /// `d` must be a live domain.
@@ -529,7 +544,80 @@ pub unsafe extern "C" fn wsph_domain_step(d: *mut WsphDomain, dt_s: f64) -> Wsph
     ffi_guard!({
         check_null!(d);
         // SAFETY: checked non-NULL; a live domain.
-        try_ffi!(unsafe { &mut *d }.inner.step(dt_s));
+        try_ffi!(unsafe { &*d }.inner.step(dt_s));
+        WSPH_OK
+    })
+}
+
+/// Starts advancing `dt_s` seconds on the library's worker thread and
+/// returns at once (background stepping, after PhysX's
+/// simulate/fetchResults). The substeps, the carried remainder and
+/// `max_substeps` are `wsph_domain_step`'s. Until
+/// `wsph_domain_fetch_results` publishes the work, every function taking a
+/// `const WsphDomain *` reads the state as it was when `simulate` was
+/// called, whole and consistent, from any thread, `fetch_results` included
+/// on another. The worker's substeps run on the domain's `threads` threads;
+/// the worker's own thread only waits for them. It starts with the first
+/// `simulate` and is joined by `wsph_domain_destroy`.
+///
+/// While the work is in flight:
+/// - `simulate` fails with `WSPH_ERR_BUSY` (nothing is recorded: add its
+///   `dt_s` to the next call);
+/// - `set_global_wind` and `set_center` check their arguments, are recorded
+///   and take effect at the next `simulate` (the wind first, then the
+///   centre); idle, they take effect at once;
+/// - `step`, `load_heightmap*`, `set_geo_origin` and `destroy` wait for the
+///   work (a load or `set_geo_origin` drops its status, `step` returns it
+///   if it failed).
+///
+/// Errors here: `WSPH_ERR_BUSY`; `dt_s` not finite or outside
+/// (0, 3600] s; `WSPH_ERR_NO_TERRAIN`. The work's own errors (`BUDGET`,
+/// `UNSTABLE`) come from `fetch_results`.
+///
+/// A frame's `simulate` copies nothing on the caller's thread: the worker
+/// publishes its state after its substeps. Only after a change made while
+/// idle that samples see (a load, `step`, `set_global_wind`, a
+/// `set_center` of half a spacing or more) does `simulate` copy the
+/// particles' state (about 40 bytes per particle) on the caller's thread.
+///
+/// # Safety
+/// `d` must be a live domain.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_simulate(d: *mut WsphDomain, dt_s: f64) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d);
+        // SAFETY: checked non-NULL; a live domain.
+        try_ffi!(unsafe { &*d }.inner.simulate(dt_s));
+        WSPH_OK
+    })
+}
+
+/// Publishes the work of `wsph_domain_simulate` once it has finished: with
+/// `block` nonzero waits for it; with `block` 0 returns at once. `*done`
+/// gets 1 when finished work was published (samples now read it), 0 when
+/// there was none (nothing in flight, or still running with `block` 0).
+/// Returns the work's status: `WSPH_ERR_BUDGET` or `WSPH_ERR_UNSTABLE` as
+/// `wsph_domain_step` reports them, with their message (the state is
+/// published all the same, and `*done` is 1).
+///
+/// # Safety
+/// `d` must be a live domain; `done` must point to a writable int.
+#[no_mangle]
+pub unsafe extern "C" fn wsph_domain_fetch_results(
+    d: *mut WsphDomain,
+    block: c_int,
+    done: *mut c_int,
+) -> WsphStatus {
+    ffi_guard!({
+        check_null!(d, done);
+        // SAFETY: checked non-NULL; a live domain.
+        let (published, result) = match unsafe { &*d }.inner.fetch_results(block != 0) {
+            Ok(p) => (p, Ok(())),
+            Err(e) => (true, Err(e)),
+        };
+        // SAFETY: checked non-NULL.
+        unsafe { done.write(c_int::from(published)) };
+        try_ffi!(result);
         WSPH_OK
     })
 }
@@ -565,7 +653,10 @@ pub unsafe extern "C" fn wsph_domain_sample_wind(
         // SAFETY: the caller provides 3 doubles.
         let p = unsafe { std::slice::from_raw_parts(position, 3) };
         // SAFETY: checked non-NULL; a live domain.
-        let s = try_ffi!(unsafe { &*d }.inner.sample(DVec3::new(p[0], p[1], p[2])));
+        let s = try_ffi!(unsafe { &*d }
+            .inner
+            .read()
+            .sample(DVec3::new(p[0], p[1], p[2])));
         // SAFETY: checked non-NULL.
         unsafe { out.write(to_c(&s)) };
         WSPH_OK
@@ -629,7 +720,7 @@ pub unsafe extern "C" fn wsph_domain_sample_wind_batch_fields(
             .chunks_exact(3)
             .map(|c| DVec3::new(c[0], c[1], c[2]))
             .collect();
-        let samples = try_ffi!(d.inner.sample_batch_fields(&points, Fields(fields)));
+        let samples = try_ffi!(d.inner.read().sample_batch_fields(&points, Fields(fields)));
         // SAFETY: the caller provides `count` writable samples.
         let o = unsafe { std::slice::from_raw_parts_mut(out, count) };
         for (o, s) in o.iter_mut().zip(&samples) {
@@ -681,6 +772,7 @@ pub unsafe extern "C" fn wsph_domain_sample_force(
         // SAFETY: checked non-NULL; a live domain.
         let f = try_ffi!(unsafe { &*d }
             .inner
+            .read()
             .force(
                 &probes,
                 Vec3::new(v[0], v[1], v[2]),
@@ -715,7 +807,7 @@ pub unsafe extern "C" fn wsph_domain_stats(
     ffi_guard!({
         check_null!(d, out);
         // SAFETY: checked non-NULL; a live domain.
-        let s: Stats = unsafe { &*d }.inner.stats();
+        let s: Stats = unsafe { &*d }.inner.read().stats();
         // SAFETY: checked non-NULL.
         unsafe {
             out.write(WsphStats {

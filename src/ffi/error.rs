@@ -23,6 +23,8 @@ pub(crate) fn status_of(kind: ErrorKind) -> WsphStatus {
         ErrorKind::Budget => WSPH_ERR_BUDGET,
         ErrorKind::Unstable => WSPH_ERR_UNSTABLE,
         ErrorKind::OutOfMemory => WSPH_ERR_OUT_OF_MEMORY,
+        ErrorKind::Busy => WSPH_ERR_BUSY,
+        ErrorKind::Internal => WSPH_ERR_INTERNAL,
     }
 }
 

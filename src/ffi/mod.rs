@@ -90,7 +90,10 @@ mod tests {
             let mut before = WsphStats::default();
             assert_eq!(wsph_domain_stats(d, &mut before), WSPH_OK);
 
-            assert!((*d).inner.poison(), "no SPH particle to poison");
+            assert!(
+                (*d).inner.with_domain(|d| d.poison()),
+                "no SPH particle to poison"
+            );
             assert_eq!(wsph_domain_step(d, 0.5), WSPH_ERR_UNSTABLE);
             let msg = last_message();
             assert!(

@@ -2,8 +2,6 @@
 //! any integer; each is validated), and plain structs. Units are SI, frame
 //! local ENU (x east, y north, z up); wind points where the air goes.
 
-use crate::domain::Domain;
-
 /// Major version; agrees with `wsph_version()` and Cargo.toml.
 pub const WSPH_VERSION_MAJOR: u32 = 0;
 /// Minor version.
@@ -37,6 +35,9 @@ pub const WSPH_ERR_UNSTABLE: WsphStatus = 8;
 pub const WSPH_ERR_OUT_OF_MEMORY: WsphStatus = 9;
 /// A bug: a caught panic.
 pub const WSPH_ERR_INTERNAL: WsphStatus = 10;
+/// Background work is in flight (`wsph_domain_simulate` before its
+/// `wsph_domain_fetch_results`).
+pub const WSPH_ERR_BUSY: WsphStatus = 11;
 
 /// `WsphConfig.wall`: tangential velocity slips freely (default).
 pub const WSPH_WALL_FREE_SLIP: u32 = 0;
@@ -113,7 +114,7 @@ pub const WSPH_SOURCE_BELOW_GROUND: u32 = 3;
 
 /// An opaque simulated domain; create with `wsph_domain_create`.
 pub struct WsphDomain {
-    pub(crate) inner: Domain,
+    pub(crate) inner: crate::background::Background,
 }
 
 /// Scene configuration. Fill with `wsph_config_default`, then change fields.

@@ -31,6 +31,9 @@ pub const MAX_POOL_LAYERS: usize = 3;
 /// The simulation state once terrain exists.
 #[derive(Debug)]
 pub(crate) struct Sim {
+    /// Which terrain placement this is: a new one for every heightmap
+    /// placed, so that a copy knows when its terrain is the same.
+    pub generation: u64,
     /// The terrain as loaded: what [`crate::Domain::terrain_height`] reports.
     pub terrain: HeightField,
     /// The ground the fluid stands on: the terrain, with its slope limited

@@ -26,6 +26,15 @@ const MAX_CELLS_PER_AXIS: usize = 1 << 12;
 /// Most cells in all.
 const MAX_CELLS: usize = 1 << 24;
 
+/// Makes `dst` a copy of `src` with at least `src`'s capacity, so that a
+/// copy kept up to date allocates only when the original itself grew (not
+/// each time the original's length reaches a new high within its room).
+pub fn copy_vec<T: Copy>(dst: &mut Vec<T>, src: &Vec<T>) {
+    dst.clear();
+    dst.reserve(src.capacity());
+    dst.extend_from_slice(src);
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
     origin: Vec3,
@@ -150,6 +159,19 @@ impl CellGrid {
             return 0;
         }
         self.key(self.cell_of(p))
+    }
+
+    /// Becomes a copy of `other`, reusing this grid's memory: it allocates
+    /// only where `other` has grown since (see [`copy_vec`]).
+    pub fn copy_from(&mut self, other: &CellGrid) {
+        self.origin = other.origin;
+        self.upper = other.upper;
+        self.inv_cell = other.inv_cell;
+        self.n = other.n;
+        copy_vec(&mut self.start, &other.start);
+        copy_vec(&mut self.keys, &other.keys);
+        copy_vec(&mut self.counts, &other.counts);
+        self.two_d = other.two_d;
     }
 
     /// Heap memory held, bytes.

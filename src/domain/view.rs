@@ -1,0 +1,115 @@
+//! A domain's view: another domain that reads as it does (samples, forces,
+//! statistics, terrain, geodesy) but holds only what those read, the state
+//! that background stepping publishes ([`crate::background`]) while the
+//! domain itself steps on.
+
+use super::Domain;
+use crate::boundary::Ghosts;
+use crate::sim::Sim;
+use crate::sph::grid::copy_vec;
+use crate::sph::Fluid;
+
+impl Domain {
+    /// A view of this domain; it shares the thread pool and never steps.
+    pub(crate) fn view(&self) -> Domain {
+        let mut v = Domain {
+            cfg: self.cfg.clone(),
+            sim: None,
+            wind: self.wind,
+            pool: self.pool.clone(),
+            geo: None,
+            geo_source: None,
+            pending: 0.0,
+            sim_time: 0.0,
+            substeps_last: 0,
+            substeps_total: 0,
+            view_stats: None,
+        };
+        self.publish_into(&mut v);
+        v
+    }
+
+    /// Makes `view` read as this domain does. Once `view` has held this
+    /// terrain and as many particles, nothing is allocated.
+    pub(crate) fn publish_into(&self, view: &mut Domain) {
+        view.cfg.clone_from(&self.cfg);
+        view.wind = self.wind;
+        view.geo = self.geo;
+        view.pending = self.pending;
+        view.sim_time = self.sim_time;
+        view.substeps_last = self.substeps_last;
+        view.substeps_total = self.substeps_total;
+        view.view_stats = Some(self.stats());
+        match (&self.sim, &mut view.sim) {
+            (None, v) => *v = None,
+            (Some(s), Some(v)) if v.generation == s.generation => s.publish_into(v),
+            (Some(s), v) => *v = Some(s.view()),
+        }
+    }
+}
+
+impl Sim {
+    /// A view of this state: the terrain copied, the particles as
+    /// [`Sim::publish_into`] copies them.
+    fn view(&self) -> Sim {
+        let mut v = Sim {
+            generation: self.generation,
+            terrain: self.terrain.clone(),
+            ground: self.ground.clone(),
+            top: self.top.clone(),
+            column_capacity: self.column_capacity,
+            deepest: self.deepest,
+            supply: self.supply,
+            drive_factor: self.drive_factor,
+            params: self.params,
+            region: self.region,
+            fluid: Fluid::default(),
+            ghosts: Ghosts::default(),
+            anchor: self.anchor,
+            lattice_origin: self.lattice_origin,
+            center: self.center,
+            target: self.target,
+            wind: self.wind,
+            wall: self.wall,
+            layout: self.layout,
+            travel: self.travel,
+            wind_travel: self.wind_travel,
+            next_dt: self.next_dt,
+            iterations: self.iterations,
+            lattice_calibration: Vec::new(),
+            places: Default::default(),
+        };
+        self.publish_into(&mut v);
+        v
+    }
+
+    /// Copies into `v` (a view of the same terrain) what samples and forces
+    /// read: every scalar of the state and the particles' positions,
+    /// velocities, densities, sets and neighbour grid.
+    fn publish_into(&self, v: &mut Sim) {
+        debug_assert_eq!(v.generation, self.generation);
+        v.column_capacity = self.column_capacity;
+        v.deepest = self.deepest;
+        v.supply = self.supply;
+        v.drive_factor = self.drive_factor;
+        v.params = self.params;
+        v.region = self.region;
+        v.anchor = self.anchor;
+        v.lattice_origin = self.lattice_origin;
+        v.center = self.center;
+        v.target = self.target;
+        v.wind = self.wind;
+        v.wall = self.wall;
+        v.layout = self.layout;
+        v.travel = self.travel;
+        v.wind_travel = self.wind_travel;
+        v.next_dt = self.next_dt;
+        v.iterations = self.iterations;
+        let (f, vf) = (&self.fluid, &mut v.fluid);
+        copy_vec(&mut vf.pos, &f.pos);
+        copy_vec(&mut vf.vel, &f.vel);
+        copy_vec(&mut vf.density, &f.density);
+        copy_vec(&mut vf.set, &f.set);
+        vf.grid.copy_from(&f.grid);
+    }
+}
