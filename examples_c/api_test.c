@@ -138,6 +138,53 @@ static void dfsph(void) {
   wsph_domain_destroy(d);
 }
 
+/* Background stepping: errors, what each call does while work is in
+ * flight, and a domain destroyed with work in flight (valgrind sees no
+ * leak and no thread left). */
+static void background(void) {
+  WsphConfig cfg;
+  WsphDomain *d = NULL;
+  WsphStats st;
+  WsphSample before, during;
+  int done = 7;
+  const float wind[3] = {10.0f, 3.0f, 0.0f};
+  const float flat[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  const double at[3] = {10.0, -5.0, 40.0};
+  wsph_config_default(&cfg);
+  cfg.half_extent_x_m = 100.0;
+  cfg.half_extent_y_m = 100.0;
+  cfg.height_m = 100.0;
+  CHECK(wsph_domain_create(&cfg, &d) == WSPH_OK);
+  EXPECT(wsph_domain_simulate(d, 0.1), WSPH_ERR_NO_TERRAIN, "heightmap");
+  CHECK(wsph_domain_fetch_results(d, 1, &done) == WSPH_OK && done == 0);
+  CHECK(wsph_domain_load_heightmap(d, flat, 2, 2, 10000.0, 10000.0, -5000.0, -5000.0) == WSPH_OK);
+  CHECK(wsph_domain_set_global_wind(d, wind) == WSPH_OK);
+  EXPECT(wsph_domain_simulate(NULL, 0.1), WSPH_ERR_NULL_POINTER, "d is NULL");
+  EXPECT(wsph_domain_simulate(d, 0.0), WSPH_ERR_INVALID_ARGUMENT, "dt_s is 0");
+  EXPECT(wsph_domain_simulate(d, nan("")), WSPH_ERR_INVALID_ARGUMENT, "dt_s is NaN");
+  EXPECT(wsph_domain_fetch_results(NULL, 1, &done), WSPH_ERR_NULL_POINTER, "d is NULL");
+  EXPECT(wsph_domain_fetch_results(d, 1, NULL), WSPH_ERR_NULL_POINTER, "done is NULL");
+  CHECK(wsph_domain_sample_wind(d, at, &before) == WSPH_OK);
+  CHECK(wsph_domain_simulate(d, 0.5) == WSPH_OK);
+  EXPECT(wsph_domain_simulate(d, 0.1), WSPH_ERR_BUSY, "fetch_results first");
+  CHECK(strcmp(wsph_status_name(WSPH_ERR_BUSY), "WSPH_ERR_BUSY") == 0);
+  CHECK(wsph_domain_sample_wind(d, at, &during) == WSPH_OK && memcmp(&before, &during, sizeof before) == 0);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.substeps_total == 0);
+  EXPECT(wsph_domain_set_center(d, nan(""), 0.0), WSPH_ERR_INVALID_ARGUMENT, "x is NaN");
+  CHECK(wsph_domain_set_center(d, 4.0, 0.0) == WSPH_OK); /* recorded for the next simulate */
+  CHECK(wsph_domain_fetch_results(d, 1, &done) == WSPH_OK && done == 1);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.substeps_total > 0 && st.sim_time_s > 0.4);
+  CHECK(wsph_domain_fetch_results(d, 0, &done) == WSPH_OK && done == 0);
+  /* step waits for work in flight, then steps. */
+  CHECK(wsph_domain_simulate(d, 0.2) == WSPH_OK);
+  CHECK(wsph_domain_step(d, 0.2) == WSPH_OK);
+  CHECK(wsph_domain_fetch_results(d, 0, &done) == WSPH_OK && done == 0);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.sim_time_s > 0.85);
+  /* Destroyed with work in flight: waits for it and joins the worker. */
+  CHECK(wsph_domain_simulate(d, 1.0) == WSPH_OK);
+  wsph_domain_destroy(d);
+}
+
 static WsphDomain *small_domain(void) {
   WsphConfig cfg;
   WsphDomain *d = NULL;
@@ -284,6 +331,7 @@ int main(void) {
 
   presets();
   dfsph();
+  background();
   files_and_geo();
 
   if (failures) {

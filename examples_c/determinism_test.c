@@ -1,5 +1,7 @@
 /* Determinism through the C API: the same calls give the same air, to the
- * bit, across two runs and between 1 and 2 threads, for each solver. Each
+ * bit, across two runs, between 1 and 2 threads, and between
+ * wsph_domain_step and wsph_domain_simulate with a blocking
+ * wsph_domain_fetch_results (background stepping), for each solver. Each
  * run takes at least 500 substeps over the ridge scene (ridge_scene.h),
  * with a move of the centre halfway; then every sample of a grid through the footprint (wind,
  * density, source) and the statistics are compared. */
@@ -22,15 +24,30 @@ struct Air {
 
 /* Steps of 1/30 s: with `ref` NULL until SUBSTEPS substeps have been taken,
  * moving the centre at the first call that reaches SUBSTEPS / 2 (the calls
- * are recorded); otherwise the calls of `ref`. */
-static void run(uint32_t solver, uint32_t threads, const struct Air *ref, struct Air *air) {
+ * are recorded); otherwise the calls of `ref`. With `background` each step
+ * is a simulate and a blocking fetch_results, and a sample taken while the
+ * work is in flight must read as one taken before the simulate. */
+static void run(uint32_t solver, uint32_t threads, int background, const struct Air *ref,
+                struct Air *air) {
+  const double probe[3] = {-120.0, 10.0, 60.0};
   static double points[NX * NX * NZ * 3];
   WsphDomain *d = ridge_domain("determinism_test", solver, threads);
   unsigned i, j, k, n = 0, done = 0;
   memset(&air->stats, 0, sizeof air->stats);
   air->move_at = ref ? ref->move_at : 0;
   while (ref ? done < ref->calls : air->stats.substeps_total < SUBSTEPS) {
-    if (wsph_domain_step(d, 1.0 / 30.0) != WSPH_OK) fail("step");
+    if (background) {
+      WsphSample before, during;
+      int finished = 0;
+      if (wsph_domain_sample_wind(d, probe, &before) != WSPH_OK) fail("sample_wind");
+      if (wsph_domain_simulate(d, 1.0 / 30.0) != WSPH_OK) fail("simulate");
+      if (wsph_domain_simulate(d, 1.0 / 30.0) != WSPH_ERR_BUSY) fail("simulate in flight is not BUSY");
+      if (wsph_domain_sample_wind(d, probe, &during) != WSPH_OK) fail("sample_wind in flight");
+      if (memcmp(&before, &during, sizeof before) != 0) fail("a sample in flight differs from the published state");
+      if (wsph_domain_fetch_results(d, 1, &finished) != WSPH_OK || !finished) fail("fetch_results");
+      if (wsph_domain_fetch_results(d, 1, &finished) != WSPH_OK || finished) fail("fetch_results twice");
+    } else if (wsph_domain_step(d, 1.0 / 30.0) != WSPH_OK)
+      fail("step");
     done++;
     if (wsph_domain_stats(d, &air->stats) != WSPH_OK) fail("stats");
     if (!ref && air->move_at == 0 && air->stats.substeps_total >= SUBSTEPS / 2) air->move_at = done;
@@ -68,15 +85,16 @@ static int same(const struct Air *a, const struct Air *b, const char *what) {
 }
 
 int main(void) {
-  static struct Air one, two, again;
+  static struct Air one, two, again, background;
   const uint32_t solvers[2] = {WSPH_SOLVER_WCSPH, WSPH_SOLVER_DFSPH};
   const char *names[2] = {"WCSPH", "DFSPH"};
   int s, ok = 1;
   for (s = 0; s < 2; s++) {
     size_t i, moving = 0;
-    run(solvers[s], 1, NULL, &one);
-    run(solvers[s], 2, &one, &two);
-    run(solvers[s], 2, &one, &again);
+    run(solvers[s], 1, 0, NULL, &one);
+    run(solvers[s], 2, 0, &one, &two);
+    run(solvers[s], 2, 0, &one, &again);
+    run(solvers[s], 2, 1, &one, &background);
     for (i = 0; i < (size_t)NX * NX * NZ; i++)
       moving += one.samples[i].source == WSPH_SOURCE_SPH && one.samples[i].wind_mps[0] != 0.0f;
     printf("%s: %u steps of 1/30 s, %llu substeps (%.1f s); %zu of %d samples in the SPH region with wind\n",
@@ -88,6 +106,7 @@ int main(void) {
     }
     ok &= same(&one, &two, "1 against 2 threads");
     ok &= same(&two, &again, "two runs with 2 threads");
+    ok &= same(&two, &background, "simulate and fetch_results against step");
   }
   if (ok) printf("determinism_test: identical to the bit\n");
   return ok ? 0 : 1;

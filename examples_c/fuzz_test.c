@@ -9,7 +9,9 @@
  * - what a successful call writes is finite: no NaN reaches a sample, a
  *   force or the statistics;
  * - no step goes WSPH_ERR_UNSTABLE: whatever the library accepted, it can
- *   simulate.
+ *   simulate;
+ * - wsph_domain_simulate and wsph_domain_fetch_results are among the calls,
+ *   so every other call also comes while background work is in flight.
  * A count of each status per function is printed at the end. The sequence
  * is fixed for a given compiler: C leaves the order in which a call's
  * arguments (and so their draws) are evaluated unspecified. */
@@ -25,7 +27,7 @@
 #define SLOTS 4
 #define GRID 64
 #define BATCH 64
-#define FUNCTIONS 18
+#define FUNCTIONS 20
 
 static uint64_t state = 0x9E3779B97F4A7C15u;
 
@@ -45,14 +47,14 @@ static const char *names[FUNCTIONS] = {
     "load_heightmap", "load_heightmap_file", "set_geo_origin", "geo_to_local",
     "local_to_geo",   "terrain_height",  "set_global_wind",    "set_center",
     "step",           "sample_wind",     "sample_wind_batch",  "sample_force",
-    "stats",          "last_error_message"};
-static unsigned long counts[FUNCTIONS][11];
+    "stats",          "last_error_message", "simulate",        "fetch_results"};
+static unsigned long counts[FUNCTIONS][12];
 static WsphDomain *slots[SLOTS];
 static int failures;
 
 static void check(int function, WsphStatus s, unsigned long call) {
   char msg[256];
-  if (s > WSPH_ERR_INTERNAL) {
+  if (s > WSPH_ERR_BUSY) {
     fprintf(stderr, "fuzz_test: call %lu, %s: unknown status %u\n", call, names[function], (unsigned)s);
     failures++;
     return;
@@ -339,9 +341,23 @@ int main(void) {
       wsph_last_error_message(CHANCE(4) ? NULL : buf, PICK(lens));
       break;
     }
+    case 18: {
+      static const double dts[] = {NAN, INFINITY, -1.0, 0.0, -0.0, 1e-300, 4000.0, 3600.0};
+      st = wsph_domain_simulate(some_domain(), CHANCE(4) ? PICK(dts) : (CHANCE(2) ? 1e-4 : 1.0 / 30.0));
+      break;
+    }
+    case 19: {
+      int done = 7;
+      st = wsph_domain_fetch_results(some_domain(), CHANCE(2) ? 0 : (int)(next() % 3), CHANCE(16) ? NULL : &done);
+      if (st != WSPH_ERR_NULL_POINTER && done != 0 && done != 1) {
+        fprintf(stderr, "fuzz_test: call %lu: fetch_results wrote done = %d\n", call, done);
+        failures++;
+      }
+      break;
+    }
     }
     if (function != 0 && function != 3 && function != 17) check(function, st, call);
-    if (function == 12 && st == WSPH_ERR_UNSTABLE) {
+    if ((function == 12 || function == 19) && st == WSPH_ERR_UNSTABLE) {
       char msg[256];
       wsph_last_error_message(msg, sizeof msg);
       fprintf(stderr, "fuzz_test: call %lu: a step went unstable (%s)\n", call, msg);
@@ -351,11 +367,11 @@ int main(void) {
   for (s = 0; s < SLOTS; s++) wsph_domain_destroy(slots[s]);
 
   printf("fuzz_test: %d calls from a fixed seed; statuses per function (OK, NULL, INVALID, STRUCT_SIZE, "
-         "NO_TERRAIN, IO, FORMAT, BUDGET, UNSTABLE, OUT_OF_MEMORY, INTERNAL):\n",
+         "NO_TERRAIN, IO, FORMAT, BUDGET, UNSTABLE, OUT_OF_MEMORY, INTERNAL, BUSY):\n",
          CALLS);
   for (f = 0; f < FUNCTIONS; f++) {
     printf("  %-20s", names[f]);
-    for (s = 0; s <= WSPH_ERR_INTERNAL; s++) printf(" %6lu", counts[f][s]);
+    for (s = 0; s <= WSPH_ERR_BUSY; s++) printf(" %6lu", counts[f][s]);
     printf("\n");
   }
   if (failures) fprintf(stderr, "fuzz_test: %d broken contracts\n", failures);

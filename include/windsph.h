@@ -264,6 +264,10 @@ typedef struct WsphStats {
 // A bug: a caught panic.
 #define WSPH_ERR_INTERNAL 10
 
+// Background work is in flight (`wsph_domain_simulate` before its
+// `wsph_domain_fetch_results`).
+#define WSPH_ERR_BUSY 11
+
 // Coarser and cheaper: 30 m spacing. Measured error and cost of each
 // preset: docs/presets.md.
 #define WSPH_PRESET_FAST 0
@@ -313,7 +317,9 @@ WsphStatus wsph_config_preset(struct WsphConfig *cfg, WsphPreset p);
 // many bytes are readable; `out` must point to a writable pointer.
 WsphStatus wsph_domain_create(const struct WsphConfig *cfg, struct WsphDomain **out);
 
-// Frees a domain and everything it holds. NULL is ignored.
+// Frees a domain and everything it holds. NULL is ignored. With work of
+// `wsph_domain_simulate` in flight, waits for it first; the worker thread
+// is joined before this returns.
 //
 // # Safety
 // `d` must be NULL or a pointer from `wsph_domain_create` not yet destroyed.
@@ -405,11 +411,62 @@ WsphStatus wsph_domain_set_global_wind(struct WsphDomain *d, const float *wind_m
 // `d` must be a live domain.
 WsphStatus wsph_domain_set_center(struct WsphDomain *d, double x, double y);
 
-// Advances `dt_s` seconds, substepping as stability needs.
+// Advances `dt_s` seconds on the caller's thread, substepping as
+// stability needs: `wsph_domain_simulate` and a blocking
+// `wsph_domain_fetch_results` in one call, to the bit. With work of
+// `wsph_domain_simulate` in flight it first waits for it and publishes it,
+// and returns that work's error if it failed (then nothing more is stepped).
 //
 // # Safety
 // `d` must be a live domain.
 WsphStatus wsph_domain_step(struct WsphDomain *d, double dt_s);
+
+// Starts advancing `dt_s` seconds on the library's worker thread and
+// returns at once (background stepping, after PhysX's
+// simulate/fetchResults). The substeps, the carried remainder and
+// `max_substeps` are `wsph_domain_step`'s. Until
+// `wsph_domain_fetch_results` publishes the work, every function taking a
+// `const WsphDomain *` reads the state as it was when `simulate` was
+// called, whole and consistent, from any thread, `fetch_results` included
+// on another. The worker's substeps run on the domain's `threads` threads;
+// the worker's own thread only waits for them. It starts with the first
+// `simulate` and is joined by `wsph_domain_destroy`.
+//
+// While the work is in flight:
+// - `simulate` fails with `WSPH_ERR_BUSY` (nothing is recorded: add its
+//   `dt_s` to the next call);
+// - `set_global_wind` and `set_center` check their arguments, are recorded
+//   and take effect at the next `simulate` (the wind first, then the
+//   centre); idle, they take effect at once;
+// - `step`, `load_heightmap*`, `set_geo_origin` and `destroy` wait for the
+//   work (a load or `set_geo_origin` drops its status, `step` returns it
+//   if it failed).
+//
+// Errors here: `WSPH_ERR_BUSY`; `dt_s` not finite or outside
+// (0, 3600] s; `WSPH_ERR_NO_TERRAIN`. The work's own errors (`BUDGET`,
+// `UNSTABLE`) come from `fetch_results`.
+//
+// A frame's `simulate` copies nothing on the caller's thread: the worker
+// publishes its state after its substeps. Only after a change made while
+// idle that samples see (a load, `step`, `set_global_wind`, a
+// `set_center` of half a spacing or more) does `simulate` copy the
+// particles' state (about 40 bytes per particle) on the caller's thread.
+//
+// # Safety
+// `d` must be a live domain.
+WsphStatus wsph_domain_simulate(struct WsphDomain *d, double dt_s);
+
+// Publishes the work of `wsph_domain_simulate` once it has finished: with
+// `block` nonzero waits for it; with `block` 0 returns at once. `*done`
+// gets 1 when finished work was published (samples now read it), 0 when
+// there was none (nothing in flight, or still running with `block` 0).
+// Returns the work's status: `WSPH_ERR_BUDGET` or `WSPH_ERR_UNSTABLE` as
+// `wsph_domain_step` reports them, with their message (the state is
+// published all the same, and `*done` is 1).
+//
+// # Safety
+// `d` must be a live domain; `done` must point to a writable int.
+WsphStatus wsph_domain_fetch_results(struct WsphDomain *d, int block, int *done);
 
 // The air at world `position` (x, y, z), m.
 //
