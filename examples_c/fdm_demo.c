@@ -13,15 +13,24 @@
  *   holds a line on the windward side of the crest, starting 100 m above it
  *   and using the airbrakes to stay below 150 m above it.
  *
- * Each frame the domain is moved to the aircraft (wsph_domain_set_center),
- * stepped by the frame time, and sampled: the wind at the centre of gravity
- * and the force on probes along the wings and fuselage. A log line is printed
- * once a simulated second, and a summary at the end (mean climb rate, the
- * library's time per frame: mean and 99th percentile).
+ * The fluid steps in the background, as a simulator's frame loop would have
+ * it (after PhysX's simulate/fetchResults): each frame begins with a
+ * non-blocking wsph_domain_fetch_results, which publishes the work of an
+ * earlier frame once it has finished; the domain is moved to the aircraft
+ * (wsph_domain_set_center) and sampled (the wind at the centre of gravity
+ * and the force on probes along the wings and fuselage); and when no work
+ * is in flight, wsph_domain_simulate starts the time owed since the last
+ * one. Frames are paced at 120 Hz of wall clock, so the fluid's clock lags
+ * the simulator's by what the worker has not yet covered. With --sync, each
+ * frame calls wsph_domain_step instead and frames run as fast as the steps
+ * allow. A log line is printed once a simulated second, and a summary at
+ * the end (mean climb rate; the library's time on the simulator's thread
+ * per frame: mean, 99th percentile and maximum; how far the fluid's clock
+ * lagged; the worker's real-time factor).
  *
  *   fdm_demo [--dem PATH] [--wind MPS] [--from DEG] [--seconds S]
  *            [--spinup S] [--preset fast|balanced|accurate]
- *            [--expect climb|sink] [--quiet]
+ *            [--expect climb|sink] [--sync] [--quiet]
  *
  * With --expect, the exit status says whether the mean climb rate had the
  * expected sign (ctest runs it so).
@@ -301,6 +310,7 @@ typedef struct Options {
   WsphPreset preset;
   int expect; /* +1 climb, -1 sink, 0 none */
   int quiet;
+  int sync; /* wsph_domain_step in every frame, unpaced */
 } Options;
 
 static int parse(int argc, char **argv, Options *o) {
@@ -313,10 +323,15 @@ static int parse(int argc, char **argv, Options *o) {
   o->preset = WSPH_PRESET_FAST;
   o->expect = 0;
   o->quiet = 0;
+  o->sync = 0;
   for (i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (!strcmp(a, "--quiet")) {
       o->quiet = 1;
+      continue;
+    }
+    if (!strcmp(a, "--sync")) {
+      o->sync = 1;
       continue;
     }
     if (!v) {
@@ -377,6 +392,11 @@ int main(int argc, char **argv) {
   double *frame_cost;
   long frames, f;
   double t0_z, sum_cost = 0.0, wall0, min_agl = 1e9;
+  /* Background stepping: the time owed to the fluid, whether work is in
+   * flight, and the fluid's lag behind the simulator's clock. */
+  double owed = 0.0, fluid0 = 0.0, lag_sum = 0.0, lag_max = 0.0;
+  long lag_n = 0;
+  int in_flight = 0;
   int status = 0, landed = 0;
 
   if (parse(argc, argv, &o)) return 2;
@@ -451,16 +471,39 @@ int main(int argc, char **argv) {
   if (!o.quiet)
     printf("#  time        lat         lon    alt_m  agl_m crest+m  vario  from_N_fps from_E_fps from_D_fps  roll_Nm\n");
 
+  if (check(wsph_domain_stats(d, &st), "stats")) return 2;
+  fluid0 = st.sim_time_s;
   wall0 = now_s();
   for (f = 0; f < frames; f++) {
     const double dt = 1.0 / FRAME_HZ;
-    double t_lib = now_s(), ground, w[3];
+    double t_lib, ground, w[3];
     float v_air[3];
-    WsphStatus rc;
+    WsphStatus rc = WSPH_OK;
+    int published = 0;
+    if (!o.sync) {
+      /* A simulator's frame starts on its clock. */
+      double wait = wall0 + (double)f / FRAME_HZ - now_s();
+      if (wait > 0) {
+        struct timespec ts;
+        ts.tv_sec = (time_t)wait;
+        ts.tv_nsec = (long)((wait - (double)ts.tv_sec) * 1e9);
+        nanosleep(&ts, NULL);
+      }
+    }
+    t_lib = now_s();
     /* The library's part of the frame. */
-    rc = wsph_domain_set_center(d, fm.pos[0], fm.pos[1]);
-    if (!rc) rc = wsph_domain_step(d, dt);
-    if (check(rc, "step")) {
+    if (o.sync) {
+      rc = wsph_domain_set_center(d, fm.pos[0], fm.pos[1]);
+      if (!rc) rc = wsph_domain_step(d, dt);
+    } else {
+      owed += dt;
+      if (in_flight) {
+        rc = wsph_domain_fetch_results(d, 0, &published);
+        if (published) in_flight = 0;
+      }
+      if (!rc) rc = wsph_domain_set_center(d, fm.pos[0], fm.pos[1]);
+    }
+    if (check(rc, o.sync ? "step" : "fetch_results")) {
       status = 2;
       break;
     }
@@ -476,8 +519,29 @@ int main(int argc, char **argv) {
       status = 2;
       break;
     }
+    if (!o.sync && !in_flight) {
+      if (check(wsph_domain_simulate(d, owed), "simulate")) {
+        status = 2;
+        break;
+      }
+      owed = 0.0;
+      in_flight = 1;
+    }
     frame_cost[f] = now_s() - t_lib;
     sum_cost += frame_cost[f];
+    if (published || o.sync) {
+      /* How far the published fluid lags the simulator's clock (outside
+       * the frame's cost: the statistics read every particle). */
+      double lag;
+      if (check(wsph_domain_stats(d, &st), "stats")) {
+        status = 2;
+        break;
+      }
+      lag = (double)(f + 1) / FRAME_HZ - (st.sim_time_s - fluid0);
+      lag_sum += lag;
+      lag_n++;
+      if (lag > lag_max) lag_max = lag;
+    }
     /* The flight model's part. */
     if (fm.update(&fm, dt)) {
       fprintf(stderr, "fdm_demo: the flight model stalled at t = %.2f s\n", (double)f / FRAME_HZ);
@@ -520,12 +584,23 @@ int main(int argc, char **argv) {
         (fm.pos[2] + fm.airspeed_mps * fm.airspeed_mps / (2 * G) - t0_z -
          fm.target_airspeed_mps * fm.target_airspeed_mps / (2 * G)) / flown;
     qsort(frame_cost, (size_t)frames, sizeof *frame_cost, cmp_double);
+    if (in_flight) {
+      int published = 0;
+      /* The worker's rate: the fluid's time over the wall clock, counted
+       * until the last work finishes. */
+      if (check(wsph_domain_fetch_results(d, 1, &published), "fetch_results")) status = 2;
+    }
     wsph_domain_stats(d, &st);
     printf("summary: mean climb rate %+.3f m/s over %.0f s (total energy %+.3f m/s), lowest %.1f m above ground\n",
            climb, flown, energy_climb, min_agl);
-    printf("summary: frame cost (library calls) mean %.3f ms, p99 %.3f ms, max %.3f ms over %ld frames at %d Hz\n",
-           1e3 * sum_cost / frames, 1e3 * frame_cost[(size_t)(0.99 * (frames - 1))], 1e3 * frame_cost[frames - 1],
-           frames, FRAME_HZ);
+    printf("summary: %s; frame cost (library calls on the simulator's thread) mean %.3f ms, p99 %.3f ms, max %.3f ms "
+           "over %ld frames at %d Hz\n",
+           o.sync ? "synchronous (wsph_domain_step)" : "background (simulate/fetch_results)", 1e3 * sum_cost / frames,
+           1e3 * frame_cost[(size_t)(0.99 * (frames - 1))], 1e3 * frame_cost[frames - 1], frames, FRAME_HZ);
+    printf("summary: the fluid's clock behind the simulator's: mean %.3f s, max %.3f s (at %ld publications); "
+           "the fluid advanced %.1f s in %.1f s of wall clock (worker real-time factor %.2f)\n",
+           lag_n ? lag_sum / lag_n : 0.0, lag_max, lag_n, st.sim_time_s - fluid0, now_s() - wall0,
+           (st.sim_time_s - fluid0) / (now_s() - wall0));
     printf("summary: %.1f s simulated in %.1f s (real-time factor %.2f); %llu SPH + %llu inflow + %llu ghost particles\n",
            flown, wall, flown / wall, (unsigned long long)st.sph_particles,
            (unsigned long long)st.inflow_particles, (unsigned long long)st.ghost_particles);
