@@ -350,8 +350,8 @@ fn developed_pine(cfg: Config) -> Domain {
 /// so the first substeps' figures are too optimistic.
 #[allow(dead_code)] // as `main`
 fn developed(only: &[String]) {
-    println!("| pine, developed flow | SPH particles | substeps/s of flow | substep | particle-steps/s | real-time factor | bytes/particle |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| pine, developed flow | SPH particles | substeps/s of flow | substep | particle-steps/s | real-time factor | bytes/particle | + background views |");
+    println!("|---|---|---|---|---|---|---|---|");
     for (name, preset, solver) in [
         ("fast", Preset::Fast, None),
         ("balanced", Preset::Balanced, None),
@@ -376,13 +376,14 @@ fn developed(only: &[String]) {
         let s = d.stats();
         let all = s.sph_particles + s.inflow_particles + s.lid_particles + s.ghost_particles;
         println!(
-            "| {name} | {} | {:.0} | {:.1} ms | {:.2} M | {:.3} | {:.0} |",
+            "| {name} | {} | {:.0} | {:.1} ms | {:.2} M | {:.3} | {:.0} | {:.0} |",
             s.sph_particles,
             steps as f64 / timed,
             wall / steps as f64 * 1e3,
             particle_steps / wall / 1e6,
             timed / wall,
             d.particle_heap_bytes() as f64 / all as f64,
+            2.0 * d.view_heap_bytes() as f64 / all as f64,
         );
     }
 }

@@ -1,13 +1,16 @@
 /* Every implemented function on its normal path and on its error paths,
  * checking the status and that the message names the argument. Built with
  * -Wall -Wextra -Werror -pedantic, run under ASan+UBSan and valgrind. */
+#define _POSIX_C_SOURCE 200809L /* opendir, for the count of threads */
 #include "windsph.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static int failures = 0;
 
@@ -138,10 +141,23 @@ static void dfsph(void) {
   wsph_domain_destroy(d);
 }
 
+/* Threads of this process (Linux: /proc/self/task), or -1 where unknown. */
+static int threads_now(void) {
+  int n = 0;
+  struct dirent *e;
+  DIR *dir = opendir("/proc/self/task");
+  if (!dir) return -1;
+  while ((e = readdir(dir)) != NULL) n += e->d_name[0] != '.';
+  closedir(dir);
+  return n;
+}
+
 /* Background stepping: errors, what each call does while work is in
  * flight, and a domain destroyed with work in flight (valgrind sees no
- * leak and no thread left). */
+ * leak; the worker and the pool's threads have ended when destroy
+ * returns). */
 static void background(void) {
+  const int threads_before = threads_now();
   WsphConfig cfg;
   WsphDomain *d = NULL;
   WsphStats st;
@@ -182,7 +198,16 @@ static void background(void) {
   CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.sim_time_s > 0.85);
   /* Destroyed with work in flight: waits for it and joins the worker. */
   CHECK(wsph_domain_simulate(d, 1.0) == WSPH_OK);
+  CHECK(threads_before < 0 || threads_now() > threads_before);
   wsph_domain_destroy(d);
+  /* The pool's threads have run their last code when destroy returns; the
+   * system reaps each a moment later. */
+  {
+    int tries = 0;
+    struct timespec ms = {0, 1000000};
+    while (threads_now() != threads_before && tries++ < 100) nanosleep(&ms, NULL);
+  }
+  CHECK(threads_now() == threads_before);
 }
 
 static WsphDomain *small_domain(void) {

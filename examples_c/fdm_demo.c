@@ -30,7 +30,7 @@
  *
  *   fdm_demo [--dem PATH] [--wind MPS] [--from DEG] [--seconds S]
  *            [--spinup S] [--preset fast|balanced|accurate]
- *            [--expect climb|sink] [--sync] [--quiet]
+ *            [--threads N] [--expect climb|sink] [--sync] [--quiet]
  *
  * With --expect, the exit status says whether the mean climb rate had the
  * expected sign (ctest runs it so).
@@ -308,6 +308,7 @@ typedef struct Options {
   const char *dem;
   double wind_mps, from_deg, seconds, spinup_s;
   WsphPreset preset;
+  unsigned threads; /* 0: the preset's */
   int expect; /* +1 climb, -1 sink, 0 none */
   int quiet;
   int sync; /* wsph_domain_step in every frame, unpaced */
@@ -324,6 +325,7 @@ static int parse(int argc, char **argv, Options *o) {
   o->expect = 0;
   o->quiet = 0;
   o->sync = 0;
+  o->threads = 0;
   for (i = 1; i < argc; i++) {
     const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
     if (!strcmp(a, "--quiet")) {
@@ -344,6 +346,7 @@ static int parse(int argc, char **argv, Options *o) {
     else if (!strcmp(a, "--from")) o->from_deg = atof(v);
     else if (!strcmp(a, "--seconds")) o->seconds = atof(v);
     else if (!strcmp(a, "--spinup")) o->spinup_s = atof(v);
+    else if (!strcmp(a, "--threads")) o->threads = (unsigned)atoi(v);
     else if (!strcmp(a, "--preset")) {
       if (!strcmp(v, "fast")) o->preset = WSPH_PRESET_FAST;
       else if (!strcmp(v, "balanced")) o->preset = WSPH_PRESET_BALANCED;
@@ -391,7 +394,7 @@ int main(int argc, char **argv) {
   float wind[3];
   double *frame_cost;
   long frames, f;
-  double t0_z, sum_cost = 0.0, wall0, min_agl = 1e9;
+  double t0_z, sum_cost = 0.0, wall0, min_agl = 1e9, max_later = 0.0;
   /* Background stepping: the time owed to the fluid, whether work is in
    * flight, and the fluid's lag behind the simulator's clock. */
   double owed = 0.0, fluid0 = 0.0, lag_sum = 0.0, lag_max = 0.0;
@@ -409,6 +412,7 @@ int main(int argc, char **argv) {
   cfg.half_extent_y_m = 750.0;
   cfg.height_m = 300.0;
   cfg.max_wind_mps = o.wind_mps > 8.0 ? 1.5 * o.wind_mps : 12.0;
+  if (o.threads) cfg.threads = o.threads;
   if (check(wsph_domain_create(&cfg, &d), "domain_create")) return 2;
   if (check(wsph_domain_load_heightmap_file(d, o.dem), "load_heightmap_file")) {
     fprintf(stderr, "fdm_demo: pass the DEM with --dem PATH\n");
@@ -529,6 +533,7 @@ int main(int argc, char **argv) {
     }
     frame_cost[f] = now_s() - t_lib;
     sum_cost += frame_cost[f];
+    if (f > 0 && frame_cost[f] > max_later) max_later = frame_cost[f];
     if (published || o.sync) {
       /* How far the published fluid lags the simulator's clock (outside
        * the frame's cost: the statistics read every particle). */
@@ -594,9 +599,10 @@ int main(int argc, char **argv) {
     printf("summary: mean climb rate %+.3f m/s over %.0f s (total energy %+.3f m/s), lowest %.1f m above ground\n",
            climb, flown, energy_climb, min_agl);
     printf("summary: %s; frame cost (library calls on the simulator's thread) mean %.3f ms, p99 %.3f ms, max %.3f ms "
-           "over %ld frames at %d Hz\n",
+           "(after the first frame %.3f ms) over %ld frames at %d Hz\n",
            o.sync ? "synchronous (wsph_domain_step)" : "background (simulate/fetch_results)", 1e3 * sum_cost / frames,
-           1e3 * frame_cost[(size_t)(0.99 * (frames - 1))], 1e3 * frame_cost[frames - 1], frames, FRAME_HZ);
+           1e3 * frame_cost[(size_t)(0.99 * (frames - 1))], 1e3 * frame_cost[frames - 1], 1e3 * max_later, frames,
+           FRAME_HZ);
     printf("summary: the fluid's clock behind the simulator's: mean %.3f s, max %.3f s (at %ld publications); "
            "the fluid advanced %.1f s in %.1f s of wall clock (worker real-time factor %.2f)\n",
            lag_n ? lag_sum / lag_n : 0.0, lag_max, lag_n, st.sim_time_s - fluid0, now_s() - wall0,

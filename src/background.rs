@@ -17,8 +17,9 @@
 //!
 //! The worker's substeps run on the domain's own thread pool (`threads`
 //! threads); the worker's thread only hands them over and waits. It is
-//! started by the first `simulate` and joined when the [`Background`] is
-//! dropped, after any work in flight has finished.
+//! started by the first `simulate`, which also lowers the pool threads'
+//! priority by [`WORKER_NICE`] (Linux), and joined when the [`Background`]
+//! is dropped, after any work in flight has finished.
 
 use crate::domain::{check_center, check_dt, check_wind, Domain};
 use crate::error::{Error, ErrorKind, Result};
@@ -27,6 +28,12 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError};
 use std::sync::{Mutex, MutexGuard, RwLock, RwLockReadGuard, RwLockWriteGuard};
 use std::thread::JoinHandle;
+
+/// How many steps of niceness the domain's pool threads give up once the
+/// domain steps in the background ([`Domain::lower_pool_priority`]): the
+/// simulator's thread, which wants a core for a fraction of each frame,
+/// then gets it at once instead of after a time slice of the worker's.
+pub const WORKER_NICE: i32 = 10;
 
 /// A domain stepped in the background; see the module's documentation.
 ///
@@ -54,20 +61,21 @@ struct Control {
     worker: Option<Worker>,
 }
 
-/// What the worker is given: the truth to step and a view to publish into.
+/// What the worker is given: the truth to step and a view to publish into
+/// (none the first time: the worker makes it).
 struct Job {
     truth: Box<Domain>,
-    view: Box<Domain>,
+    view: Option<Box<Domain>>,
     dt_s: f64,
     wind: Option<Vec3>,
     center: Option<DVec2>,
 }
 
 /// What the worker gives back: `view` reads as `truth` unless `published`
-/// is false (a panic while copying).
+/// is false (a panic while copying: then the view is lost).
 struct Done {
     truth: Box<Domain>,
-    view: Box<Domain>,
+    view: Option<Box<Domain>>,
     published: bool,
     result: Result<()>,
 }
@@ -121,11 +129,21 @@ fn work(jobs: Receiver<Job>, done: SyncSender<Done>) {
         .unwrap_or_else(|p| Err(internal("the background step", &*p)));
         // An error leaves a valid state (Budget: partly advanced; Unstable:
         // laid anew), so it is published as well.
-        let published =
-            catch_unwind(AssertUnwindSafe(|| job.truth.publish_into(&mut job.view))).is_ok();
+        let truth = &job.truth;
+        let view = catch_unwind(AssertUnwindSafe(|| match job.view {
+            Some(mut v) => {
+                truth.publish_into(&mut v);
+                v
+            }
+            None => Box::new(truth.view()),
+        }));
+        let (view, published) = match view {
+            Ok(v) => (Some(v), true),
+            Err(_) => (None, false),
+        };
         let back = Done {
             truth: job.truth,
-            view: job.view,
+            view,
             published,
             result,
         };
@@ -196,6 +214,7 @@ impl Background {
             .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
         if c.worker.is_none() {
             c.worker = Some(start_worker()?);
+            self.read().lower_pool_priority(WORKER_NICE);
         }
         let shown = match c.fresh.take() {
             Some(v) => v,
@@ -210,10 +229,8 @@ impl Background {
                 }
             }
         };
-        let view = match c.spare.pop() {
-            Some(v) => v,
-            None => Box::new(shown.view()),
-        };
+        // The second view, the first time, is the worker's to make.
+        let view = c.spare.pop();
         let truth = std::mem::replace(&mut *self.write(), shown);
         let job = Job {
             truth,
@@ -236,7 +253,7 @@ impl Background {
             Some(Err(std::sync::mpsc::SendError(job))) => {
                 let shown = std::mem::replace(&mut *self.write(), job.truth);
                 c.spare.push(shown);
-                c.spare.push(job.view);
+                c.spare.extend(job.view);
                 c.worker = None;
                 Err(Error::new(
                     ErrorKind::Internal,
@@ -287,9 +304,8 @@ impl Background {
         let shown = std::mem::replace(&mut *self.write(), done.truth);
         c.spare.push(shown);
         if done.published {
-            c.fresh = Some(done.view);
+            c.fresh = done.view;
         } else {
-            c.spare.push(done.view);
             return Some(Err(Error::new(
                 ErrorKind::Internal,
                 "internal error (a bug in windsph): publishing the background work panicked",

@@ -127,13 +127,74 @@ enum GeoSource {
     Grid(Dem),
 }
 
+/// A domain's own thread pool (a caller's rayon pool is never used).
+/// Dropping it ends its threads and waits until each has run its last
+/// code, so that a destroyed domain leaves no thread of its own running
+/// (a library unloaded after `wsph_domain_destroy` runs no more).
+pub(crate) struct Pool {
+    pool: Option<rayon::ThreadPool>,
+    /// Threads not yet ended, and the signal of each end.
+    live: std::sync::Arc<(std::sync::Mutex<usize>, std::sync::Condvar)>,
+}
+
+impl Pool {
+    fn new(threads: usize) -> Result<Pool> {
+        let live = std::sync::Arc::new((std::sync::Mutex::new(0), std::sync::Condvar::new()));
+        let ended = live.clone();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("windsph-pool-{i}"))
+            .exit_handler(move |_| {
+                let (n, signal) = &*ended;
+                *n.lock().unwrap_or_else(|e| e.into_inner()) -= 1;
+                signal.notify_all();
+            })
+            .build()
+            .map_err(|e| Error::new(ErrorKind::OutOfMemory, format!("thread pool: {e}")))?;
+        // No thread ends before the pool is dropped, so counting now is safe.
+        *live.0.lock().unwrap_or_else(|e| e.into_inner()) = pool.current_num_threads();
+        Ok(Pool {
+            pool: Some(pool),
+            live,
+        })
+    }
+}
+
+impl std::ops::Deref for Pool {
+    type Target = rayon::ThreadPool;
+    fn deref(&self) -> &rayon::ThreadPool {
+        self.pool.as_ref().expect("the pool lives until dropped")
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        // Dropping rayon's pool tells its threads to end without waiting.
+        drop(self.pool.take());
+        let (n, signal) = &*self.live;
+        let mut left = n.lock().unwrap_or_else(|e| e.into_inner());
+        // Bounded, so that a thread stuck elsewhere cannot hang the caller.
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        while *left > 0 {
+            let now = std::time::Instant::now();
+            if now >= deadline {
+                break;
+            }
+            left = signal
+                .wait_timeout(left, deadline - now)
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+    }
+}
+
 /// A simulated region of air around an aircraft.
 pub struct Domain {
     cfg: Config,
     sim: Option<Sim>,
     wind: Vec3,
     /// Shared with the domain's views ([`Domain::view`]).
-    pool: std::sync::Arc<rayon::ThreadPool>,
+    pool: std::sync::Arc<Pool>,
     /// Geodetic origin of the local frame: set explicitly, or the centre of
     /// the last geographic grid loaded.
     geo: Option<GeoOrigin>,
@@ -165,10 +226,7 @@ impl Domain {
     /// A domain with the given configuration, not yet over any terrain.
     pub fn new(cfg: Config) -> Result<Domain> {
         cfg.validate()?;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(cfg.threads as usize)
-            .build()
-            .map_err(|e| Error::new(ErrorKind::OutOfMemory, format!("thread pool: {e}")))?;
+        let pool = Pool::new(cfg.threads as usize)?;
         Ok(Domain {
             cfg,
             sim: None,
@@ -182,6 +240,36 @@ impl Domain {
             substeps_total: 0,
             view_stats: None,
         })
+    }
+
+    /// Lowers the scheduling priority of the domain's pool threads by
+    /// `nice` steps (Linux; elsewhere nothing), so that a caller's thread
+    /// that wants a core gets it before them: background stepping's
+    /// substeps then take the time the caller leaves. A thread cannot raise
+    /// its priority again without privileges, so this lasts for the
+    /// domain's life. Returns whether every thread was lowered.
+    pub(crate) fn lower_pool_priority(&self, nice: i32) -> bool {
+        #[cfg(target_os = "linux")]
+        {
+            let lowered = self.pool.broadcast(|_| {
+                // SAFETY: plain system calls on the calling thread's own id.
+                unsafe {
+                    let tid = libc::gettid() as libc::id_t;
+                    *libc::__errno_location() = 0;
+                    let now = libc::getpriority(libc::PRIO_PROCESS, tid);
+                    if now == -1 && *libc::__errno_location() != 0 {
+                        return false;
+                    }
+                    libc::setpriority(libc::PRIO_PROCESS, tid, (now + nice).min(19)) == 0
+                }
+            });
+            lowered.into_iter().all(|ok| ok)
+        }
+        #[cfg(not(target_os = "linux"))]
+        {
+            let _ = nice;
+            false
+        }
     }
 
     pub fn config(&self) -> &Config {
@@ -316,12 +404,10 @@ impl Domain {
             )
         });
         let column_capacity = column_capacity(&ground, &top, &region, two_d.then_some(center.y));
-        static PLACEMENTS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let mut sim = Sim {
-            generation: PLACEMENTS.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
-            terrain,
-            ground,
-            top,
+            terrain: std::sync::Arc::new(terrain),
+            ground: std::sync::Arc::new(ground),
+            top: std::sync::Arc::new(top),
             column_capacity,
             deepest: 0.0,
             supply: 1.0,
@@ -354,7 +440,7 @@ impl Domain {
 
     /// The terrain as loaded.
     pub fn terrain(&self) -> Option<&HeightField> {
-        self.sim.as_ref().map(|s| &s.terrain)
+        self.sim.as_ref().map(|s| &*s.terrain)
     }
 
     /// The ground the fluid stands on: the terrain, made at most
@@ -365,7 +451,7 @@ impl Domain {
     /// below the terrain; equal to it on flat ground and smooth hills. Samples read a point some height above the terrain
     /// at that height above this ground.
     pub fn fluid_ground(&self) -> Option<&HeightField> {
-        self.sim.as_ref().map(|s| &s.ground)
+        self.sim.as_ref().map(|s| &*s.ground)
     }
 
     pub(crate) fn sim(&self) -> Result<&Sim> {

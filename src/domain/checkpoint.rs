@@ -248,12 +248,12 @@ impl Domain {
         self.pool.install(|| {
             if let Some(y) = sim.top.slice_y() {
                 if y != sim.anchor.y {
-                    sim.top = crate::terrain::ColumnTop::new(
+                    sim.top = std::sync::Arc::new(crate::terrain::ColumnTop::new(
                         &sim.ground,
                         sim.top.depth(),
                         sim.region.dx as f64,
                         Some(sim.anchor.y),
-                    );
+                    ));
                 }
             }
             sim.deepest = sim.footprint_deepest();

@@ -8,6 +8,7 @@ use crate::boundary::Ghosts;
 use crate::sim::Sim;
 use crate::sph::grid::copy_vec;
 use crate::sph::Fluid;
+use std::sync::Arc;
 
 impl Domain {
     /// A view of this domain; it shares the thread pool and never steps.
@@ -29,8 +30,24 @@ impl Domain {
         v
     }
 
-    /// Makes `view` read as this domain does. Once `view` has held this
-    /// terrain and as many particles, nothing is allocated.
+    /// Heap memory a view of this domain holds once it has caught up with
+    /// this domain's room, bytes: the particles' positions, velocities,
+    /// densities and sets, and the grid (the terrain is shared). Background
+    /// stepping keeps two ([`crate::Background`]).
+    pub fn view_heap_bytes(&self) -> usize {
+        self.sim.as_ref().map_or(0, |s| {
+            let f = &s.fluid;
+            f.pos.capacity() * 12
+                + f.vel.capacity() * 12
+                + f.density.capacity() * 4
+                + f.set.capacity() * std::mem::size_of::<crate::sph::Set>()
+                + f.grid.heap_bytes()
+        })
+    }
+
+    /// Makes `view` read as this domain does. The terrain is shared, not
+    /// copied; once `view` has held as many particles (and grid cells) as
+    /// this domain has room for, nothing is allocated.
     pub(crate) fn publish_into(&self, view: &mut Domain) {
         view.cfg.clone_from(&self.cfg);
         view.wind = self.wind;
@@ -42,18 +59,17 @@ impl Domain {
         view.view_stats = Some(self.stats());
         match (&self.sim, &mut view.sim) {
             (None, v) => *v = None,
-            (Some(s), Some(v)) if v.generation == s.generation => s.publish_into(v),
+            (Some(s), Some(v)) => s.publish_into(v),
             (Some(s), v) => *v = Some(s.view()),
         }
     }
 }
 
 impl Sim {
-    /// A view of this state: the terrain copied, the particles as
+    /// A view of this state: the terrain shared, the particles as
     /// [`Sim::publish_into`] copies them.
     fn view(&self) -> Sim {
         let mut v = Sim {
-            generation: self.generation,
             terrain: self.terrain.clone(),
             ground: self.ground.clone(),
             top: self.top.clone(),
@@ -83,11 +99,19 @@ impl Sim {
         v
     }
 
-    /// Copies into `v` (a view of the same terrain) what samples and forces
-    /// read: every scalar of the state and the particles' positions,
-    /// velocities, densities, sets and neighbour grid.
+    /// Copies into `v` what samples and forces read: the terrain (shared),
+    /// every scalar of the state and the particles' positions, velocities,
+    /// densities, sets and neighbour grid.
     fn publish_into(&self, v: &mut Sim) {
-        debug_assert_eq!(v.generation, self.generation);
+        if !Arc::ptr_eq(&v.terrain, &self.terrain) {
+            v.terrain = self.terrain.clone();
+        }
+        if !Arc::ptr_eq(&v.ground, &self.ground) {
+            v.ground = self.ground.clone();
+        }
+        if !Arc::ptr_eq(&v.top, &self.top) {
+            v.top = self.top.clone();
+        }
         v.column_capacity = self.column_capacity;
         v.deepest = self.deepest;
         v.supply = self.supply;

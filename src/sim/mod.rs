@@ -16,6 +16,7 @@ use crate::config::Dim;
 use crate::sph::{Fluid, Params, Set};
 use crate::terrain::{ColumnTop, HeightField};
 use glam::{DVec2, DVec3, Vec2, Vec3};
+use std::sync::Arc;
 
 pub(crate) mod dfsph;
 pub(crate) mod wcsph;
@@ -31,18 +32,18 @@ pub const MAX_POOL_LAYERS: usize = 3;
 /// The simulation state once terrain exists.
 #[derive(Debug)]
 pub(crate) struct Sim {
-    /// Which terrain placement this is: a new one for every heightmap
-    /// placed, so that a copy knows when its terrain is the same.
-    pub generation: u64,
     /// The terrain as loaded: what [`crate::Domain::terrain_height`] reports.
-    pub terrain: HeightField,
+    /// The terrain, the fluid's ground and the column's top are shared with
+    /// the domain's views ([`crate::Domain::view`]) and replaced, never
+    /// changed in place.
+    pub terrain: Arc<HeightField>,
     /// The ground the fluid stands on: the terrain, with its slope limited
     /// and its kinks rounded where the lattice cannot follow it
     /// ([`HeightField::fluid_envelope`]). Ghosts, columns, collisions and
     /// samples use it; it is never below the terrain.
-    pub ground: HeightField,
+    pub ground: Arc<HeightField>,
     /// The column's top over that ground (in 2D, along the slice).
-    pub top: ColumnTop,
+    pub top: Arc<ColumnTop>,
     /// Fluid layers a column can hold, the pool included: the deepest
     /// column of the terrain's, at most [`MAX_POOL_LAYERS`] times the
     /// flat ground's.
@@ -366,12 +367,12 @@ impl Sim {
         if refill {
             // Another slice is other ground under every particle, and
             // another top: the slice's air is laid anew.
-            self.top = ColumnTop::new(
+            self.top = Arc::new(ColumnTop::new(
                 &self.ground,
                 self.region.column_top() as f64 / self.mass_ratio() as f64,
                 self.region.dx as f64,
                 Some(self.anchor.y),
-            );
+            ));
             self.fill();
             return None;
         }
