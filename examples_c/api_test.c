@@ -196,6 +196,24 @@ static void background(void) {
   CHECK(wsph_domain_step(d, 0.2) == WSPH_OK);
   CHECK(wsph_domain_fetch_results(d, 0, &done) == WSPH_OK && done == 0);
   CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.sim_time_s > 0.85);
+  /* A load waits for the work in flight and drops its status. */
+  CHECK(wsph_domain_simulate(d, 0.2) == WSPH_OK);
+  CHECK(wsph_domain_load_heightmap(d, flat, 2, 2, 10000.0, 10000.0, -5000.0, -5000.0) == WSPH_OK);
+  CHECK(wsph_domain_fetch_results(d, 1, &done) == WSPH_OK && done == 0);
+  CHECK(wsph_domain_stats(d, &st) == WSPH_OK && st.substeps_total == 0 && st.sim_time_s == 0.0);
+  /* The work's own errors come from fetch_results, with their message. */
+  {
+    WsphDomain *tight = NULL;
+    cfg.max_substeps = 2;
+    CHECK(wsph_domain_create(&cfg, &tight) == WSPH_OK);
+    CHECK(wsph_domain_load_heightmap(tight, flat, 2, 2, 10000.0, 10000.0, -5000.0, -5000.0) == WSPH_OK);
+    CHECK(wsph_domain_set_global_wind(tight, wind) == WSPH_OK);
+    CHECK(wsph_domain_simulate(tight, 2.0) == WSPH_OK);
+    EXPECT(wsph_domain_fetch_results(tight, 1, &done), WSPH_ERR_BUDGET, "max_substeps = 2");
+    CHECK(done == 1);
+    CHECK(wsph_domain_stats(tight, &st) == WSPH_OK && st.substeps_last == 2);
+    wsph_domain_destroy(tight);
+  }
   /* Destroyed with work in flight: waits for it and joins the worker. */
   CHECK(wsph_domain_simulate(d, 1.0) == WSPH_OK);
   CHECK(threads_before < 0 || threads_now() > threads_before);

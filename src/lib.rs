@@ -17,8 +17,11 @@
 //! - [`domain`]: a [`Domain`] ties terrain, particle sets and wind together.
 //!
 //! Each module uses only those listed before it (and `config`, `error`):
-//! ffi → sample → domain → sim → boundary → sph → terrain.
+//! ffi → background → sample → domain → sim → boundary → sph → terrain.
 //! - [`sample`]: the wind at a point; force and moment on probes.
+//! - [`background`]: a [`Background`] steps a domain on a worker thread of
+//!   its own (`simulate`, `fetch_results`) while readers read the last
+//!   published state.
 //! - [`ffi`]: the C ABI only (handles, status codes, last error, panic guard).
 //!
 //! Frames and units: SI, local ENU (x east, y north, z up), metres, seconds,

@@ -135,6 +135,25 @@ mod tests {
             }
             assert!(in_region > 50, "{in_region} samples in the SPH region");
             assert_eq!(wsph_domain_step(d, 0.5), WSPH_OK);
+
+            // The same in the background: simulate accepts, fetch_results
+            // reports it with its message and publishes the state laid anew.
+            assert!((*d).inner.with_domain(|d| d.poison()), "no SPH particle to poison");
+            assert_eq!(wsph_domain_simulate(d, 0.5), WSPH_OK);
+            let mut done = 7;
+            assert_eq!(wsph_domain_fetch_results(d, 1, &mut done), WSPH_ERR_UNSTABLE);
+            assert_eq!(done, 1);
+            let msg = last_message();
+            assert!(msg.contains("re-initialised from the global wind"), "{msg}");
+            let mut laid = WsphStats::default();
+            assert_eq!(wsph_domain_stats(d, &mut laid), WSPH_OK);
+            assert_eq!(laid.sph_particles, before.sph_particles);
+            assert!(laid.max_speed_mps.is_finite() && laid.density_mean.is_finite());
+            assert_eq!(wsph_domain_fetch_results(d, 1, &mut done), WSPH_OK);
+            assert_eq!(done, 0);
+            assert_eq!(wsph_domain_simulate(d, 0.5), WSPH_OK);
+            assert_eq!(wsph_domain_fetch_results(d, 1, &mut done), WSPH_OK);
+            assert_eq!(done, 1);
             wsph_domain_destroy(d);
         }
     }
