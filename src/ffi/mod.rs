@@ -138,10 +138,16 @@ mod tests {
 
             // The same in the background: simulate accepts, fetch_results
             // reports it with its message and publishes the state laid anew.
-            assert!((*d).inner.with_domain(|d| d.poison()), "no SPH particle to poison");
+            assert!(
+                (*d).inner.with_domain(|d| d.poison()),
+                "no SPH particle to poison"
+            );
             assert_eq!(wsph_domain_simulate(d, 0.5), WSPH_OK);
             let mut done = 7;
-            assert_eq!(wsph_domain_fetch_results(d, 1, &mut done), WSPH_ERR_UNSTABLE);
+            assert_eq!(
+                wsph_domain_fetch_results(d, 1, &mut done),
+                WSPH_ERR_UNSTABLE
+            );
             assert_eq!(done, 1);
             let msg = last_message();
             assert!(msg.contains("re-initialised from the global wind"), "{msg}");
