@@ -52,6 +52,9 @@ struct Control {
     fresh: Option<Box<Domain>>,
     /// Views to publish into. With `fresh`, the one in front and the one in
     /// the job there are two in all, once made.
+    // Boxed: a view moves between here, the front and the worker as a
+    // pointer, never as the domain's bytes.
+    #[allow(clippy::vec_box)]
     spare: Vec<Box<Domain>>,
     in_flight: bool,
     /// What `set_global_wind` and `set_center` recorded while work was in
