@@ -13,6 +13,7 @@
 //!     cargo run --release --example bench -- moving   # the FDM demo's load: fixed, then following an aircraft
 //!     cargo run --release --example bench -- fingerprint   # a hash of pine's state after 300 substeps
 //!     cargo run --release --example bench -- resume fast 5   # 5 substeps from pine's developed flow (saved once)
+//!     cargo run --release --example bench -- spinup fast 90   # seconds of flow pine needs to settle from the uniform wind
 
 use std::time::Instant;
 use windsph::ffi::*;
@@ -341,6 +342,89 @@ fn developed_pine(cfg: Config) -> Domain {
         flow += d.substep(1.0).unwrap();
     }
     d
+}
+
+/// `spinup [fast|balanced] [seconds]`: how long `pine`'s flow takes to
+/// settle from the uniform wind (the scene of tests/pine.rs: 12 m/s from
+/// 315°, crest at 36.652° N, 84.166° W), the time a waking domain must spin
+/// up before the aircraft arrives. The wind 50 m above ground at the tests'
+/// probes (250 m windward of the crest, on it, 500 m lee) is read every
+/// 0.25 s of flow; the settled mean is that of the last third; a probe has
+/// settled from the first time after which its wind (and, less strictly, its
+/// 1 s running mean) stays within 5% of the settled mean's speed.
+#[allow(dead_code)] // as `main`
+fn spinup(args: &[String]) {
+    let preset = match args.first().map(String::as_str) {
+        Some("balanced") => Preset::Balanced,
+        _ => Preset::Fast,
+    };
+    let seconds: f64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(90.0);
+    let mut cfg = Config::preset(preset);
+    cfg.half_extent_x_m = 750.0;
+    cfg.half_extent_y_m = 750.0;
+    cfg.threads = 2;
+    let mut d = Domain::new(cfg).unwrap();
+    pine(&mut d);
+    let crest = d.geo_to_local(36.652, -84.166, 0.0).unwrap();
+    let toward = Vec3::new(1.0, -1.0, 0.0).normalize();
+    d.set_global_wind(toward * 12.0).unwrap();
+    let probes: Vec<(&str, DVec3)> = [
+        ("windward 250 m", -250.0),
+        ("crest", 0.0),
+        ("lee 500 m", 500.0),
+    ]
+    .into_iter()
+    .map(|(name, along)| {
+        let (x, y) = (
+            crest.x + along * toward.x as f64,
+            crest.y + along * toward.y as f64,
+        );
+        (
+            name,
+            DVec3::new(x, y, d.terrain_height(x, y).unwrap() + 50.0),
+        )
+    })
+    .collect();
+    let (every, mut next, mut flow) = (0.25, 0.0, 0.0);
+    let mut series: Vec<Vec<Vec3>> = vec![Vec::new(); probes.len()];
+    let mut times = Vec::new();
+    while flow < seconds {
+        flow += d.substep(1.0).unwrap();
+        if flow >= next {
+            times.push(flow);
+            for (k, (_, p)) in probes.iter().enumerate() {
+                series[k].push(d.sample(*p).unwrap().wind);
+            }
+            next += every;
+        }
+    }
+    let window = (1.0 / every) as usize;
+    println!("| pine at {preset:?}, probe 50 m above ground | settled mean wind (last third) | settled from (instantaneous) | settled from (1 s mean) |");
+    println!("|---|---|---:|---:|");
+    let mut worst = (0.0f64, 0.0f64);
+    for (k, (name, _)) in probes.iter().enumerate() {
+        let v = &series[k];
+        let tail = &v[2 * v.len() / 3..];
+        let mean = tail.iter().copied().sum::<Vec3>() / tail.len() as f32;
+        let band = 0.05 * mean.length();
+        let since = |w: &[Vec3], offset: usize| {
+            let last_out = w.iter().rposition(|x| (*x - mean).length() > band);
+            last_out.map_or(times[offset], |i| {
+                times[(i + 1 + offset).min(times.len() - 1)]
+            })
+        };
+        let smooth: Vec<Vec3> = v
+            .windows(window)
+            .map(|w| w.iter().copied().sum::<Vec3>() / window as f32)
+            .collect();
+        let (a, b) = (since(v, 0), since(&smooth, window - 1));
+        worst = (worst.0.max(a), worst.1.max(b));
+        println!(
+            "| {name} | ({:.2}, {:.2}, {:.2}) m/s | {a:.1} s | {b:.1} s |",
+            mean.x, mean.y, mean.z
+        );
+    }
+    println!("| every probe | | {:.1} s | {:.1} s |", worst.0, worst.1);
 }
 
 /// `pine` in a developed flow, per preset (2 threads, the preset's solver,
@@ -762,6 +846,11 @@ fn main() {
     if std::env::args().any(|a| a == "resume") {
         let args: Vec<String> = std::env::args().skip(2).collect();
         resume(&args);
+        return;
+    }
+    if std::env::args().any(|a| a == "spinup") {
+        let args: Vec<String> = std::env::args().skip(2).collect();
+        spinup(&args);
         return;
     }
     if std::env::args().any(|a| a == "developed") {
