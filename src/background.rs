@@ -21,8 +21,8 @@
 //! priority by [`WORKER_NICE`] (Linux), and joined when the [`Background`]
 //! is dropped, after any work in flight has finished.
 
-use crate::domain::{check_center, check_dt, check_wind, Domain};
-use crate::error::{Error, ErrorKind, Result};
+use crate::domain::{check_center, check_dt, check_wind, no_terrain, Domain};
+use crate::error::{panic_message, Error, ErrorKind, Result};
 use glam::{DVec2, Vec3};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TryRecvError};
@@ -97,14 +97,6 @@ impl Drop for Worker {
             let _ = t.join();
         }
     }
-}
-
-fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic
-        .downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".to_string())
 }
 
 fn internal(what: &str, panic: &(dyn std::any::Any + Send)) -> Error {
@@ -212,9 +204,7 @@ impl Background {
             ));
         }
         check_dt(dt_s)?;
-        self.read()
-            .terrain()
-            .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+        self.read().terrain().ok_or_else(no_terrain)?;
         if c.worker.is_none() {
             c.worker = Some(start_worker()?);
             self.read().lower_pool_priority(WORKER_NICE);
@@ -367,9 +357,7 @@ impl Background {
         check_center(x, y)?;
         let mut c = self.control();
         if c.in_flight {
-            self.read()
-                .terrain()
-                .ok_or_else(|| Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded"))?;
+            self.read().terrain().ok_or_else(no_terrain)?;
             c.center = Some(DVec2::new(x, y));
             return Ok(());
         }

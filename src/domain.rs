@@ -116,7 +116,7 @@ pub(crate) fn check_dt(dt_s: f64) -> Result<()> {
 }
 
 /// The error of a call that needs terrain before any was loaded.
-fn no_terrain() -> Error {
+pub(crate) fn no_terrain() -> Error {
     Error::new(ErrorKind::NoTerrain, "no heightmap has been loaded")
 }
 

@@ -78,3 +78,12 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<f64> {
         Err(Error::invalid(format!("{name} is {value}; it must be > 0")))
     }
 }
+
+/// The message a caught panic carries ("unknown panic" when it is not text).
+pub(crate) fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
+}

@@ -182,7 +182,7 @@ fn simulate_checks_its_argument_and_the_terrain_before_it_starts() {
     // A change recorded while in flight is checked when it is made.
     bg.simulate(0.1).unwrap();
     let e = bg.set_center(f64::NAN, 0.0).unwrap_err();
-    assert!(e.message.contains('x'), "{e}");
+    assert!(e.message.contains("x is NaN"), "{e}");
     let e = bg.set_global_wind(Vec3::new(0.0, 2000.0, 0.0)).unwrap_err();
     assert!(e.message.contains("wind[1]"), "{e}");
     // Non-blocking fetches until the work is done.

@@ -8,11 +8,7 @@ macro_rules! ffi_guard {
         )) {
             Ok(status) => status,
             Err(panic) => {
-                let what = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown panic".to_string());
+                let what = $crate::error::panic_message(&*panic);
                 $crate::ffi::error::set(
                     $crate::ffi::WSPH_ERR_INTERNAL,
                     format!("internal error (a bug in windsph): {what}"),
